@@ -1,0 +1,50 @@
+"""Shared test helpers."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["assert_close", "fd_derivative"]
+
+
+def assert_close(actual, expected, atol: float = 1e-9, rtol: float = 0.0, what: str = "") -> None:
+    """Assert ``|actual - expected| <= atol + rtol |expected|`` elementwise.
+
+    On failure, print both arrays, the worst index and the worst error.
+    """
+    a = np.asarray(actual, dtype=float)
+    e = np.asarray(expected, dtype=float)
+    if a.shape != e.shape:
+        raise AssertionError(f"{what}: shape {a.shape} != expected {e.shape}")
+    err = np.abs(a - e)
+    tol = atol + rtol * np.abs(e)
+    bad = ~(err <= tol)
+    if bad.any():
+        worst = np.unravel_index(np.argmax(np.where(bad, err - tol, -np.inf)), a.shape)
+        with np.printoptions(precision=10, suppress=False, linewidth=140):
+            raise AssertionError(
+                f"{what}: {int(bad.sum())} of {a.size} entries differ beyond atol={atol:g} rtol={rtol:g}; "
+                f"worst at index {tuple(int(i) for i in worst)}: actual {a[worst]!r}, expected {e[worst]!r}, "
+                f"error {err[worst]:.3e}\nactual:\n{a}\nexpected:\n{e}"
+            )
+
+
+_CENTRAL = {
+    2: (1 / 2,),
+    4: (2 / 3, -1 / 12),
+    6: (3 / 4, -3 / 20, 1 / 60),
+    8: (4 / 5, -1 / 5, 4 / 105, -1 / 280),
+}
+
+
+def fd_derivative(f, x0: float = 0.0, h: float = 1e-4, order: int = 4):
+    """Central finite difference of the scalar-parameter function ``f`` at ``x0``.
+
+    Truncation error O(h^order) and round-off ~ eps |f| / h: with order 4 and
+    h = 1e-3 on O(1) smooth values both are ~1e-12.
+    """
+    coeffs = _CENTRAL[order]
+    total = 0.0
+    for k, c in enumerate(coeffs, start=1):
+        total = total + c * (f(x0 + k * h) - f(x0 - k * h))
+    return total / h

@@ -1,0 +1,86 @@
+"""The command line: --version, --help, info, bench; exit codes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+import wmm
+from wmm.cli import EXIT_BAD_INPUT, EXIT_OK, main
+
+
+def test_version(capsys):
+    assert main(["--version"]) == EXIT_OK
+    assert capsys.readouterr().out.strip() == f"wmm {wmm.__version__}"
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["info", "--help"], ["bench", "--help"]])
+def test_help(argv, capsys):
+    assert main(argv) == EXIT_OK
+    assert "usage: wmm" in capsys.readouterr().out
+
+
+def test_no_command_prints_help(capsys):
+    assert main([]) == EXIT_BAD_INPUT
+    assert "usage: wmm" in capsys.readouterr().out
+
+
+def test_info_paper_robot(repo, capsys):
+    assert main(["info", str(repo / "urdf" / "wmm.urdf")]) == EXIT_OK
+    out = capsys.readouterr().out
+    assert "R = 0.1 m, b = 0.3 m, d = 0.2 m" in out
+    assert "joint_1" in out and "ee_link" in out
+
+
+def test_info_json_tiago(capsys):
+    argv = [
+        "info",
+        "example-robot-data:tiago_description/robots/tiago_no_hand.urdf",
+        "--ee",
+        "arm_tool_link",
+        "--json",
+    ]
+    assert main(argv) == EXIT_OK
+    data = json.loads(capsys.readouterr().out)
+    assert data["nv"] == 12 and data["drive"]["offset_d_m"] == pytest.approx(0.2)
+
+
+def test_info_missing_file_exit_2_no_traceback(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "wmm.cli", "info", str(tmp_path / "missing.urdf")],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == EXIT_BAD_INPUT
+    assert "URDF file not found" in proc.stderr and "missing.urdf" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_unknown_command_exit_2(capsys):
+    assert main(["fly"]) == EXIT_BAD_INPUT
+    assert "invalid choice" in capsys.readouterr().err
+
+
+def test_bench_json_quick(capsys):
+    assert main(["bench", "--quick", "--json", "--section", "model"]) == EXIT_OK
+    data = json.loads(capsys.readouterr().out)
+    names = {(r["robot"], r["name"]) for r in data["results"]}
+    assert {
+        ("wmm", "task_jacobian"),
+        ("wmm", "reduced_dynamics"),
+        ("tiago", "task_jacobian"),
+    } <= names
+    for r in data["results"]:
+        assert (
+            r["value"] > 0
+            and r["baseline"] > 0
+            and r["ratio"] == pytest.approx(r["value"] / r["baseline"])
+        )
+
+
+def test_bench_unknown_section(capsys):
+    assert main(["bench", "--section", "nope"]) == EXIT_BAD_INPUT
+    assert "unknown benchmark section" in capsys.readouterr().err

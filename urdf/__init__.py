@@ -1,0 +1,1 @@
+"""The robot descriptions shipped with wmm (installed as ``wmm._urdf``)."""

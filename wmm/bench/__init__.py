@@ -1,0 +1,81 @@
+"""``wmm bench``: performance figures as ratios measured in the same run.
+
+Sections (each a module): ``model`` (task Jacobian and reduced dynamics against
+the bare Pinocchio calls they make). Later layers add their own sections.
+Speed is never asserted in tests; compare the JSON of two runs instead.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from ..model import Robot
+from .model import bench_model
+from .timing import BenchResult, time_call, time_pair
+
+__all__ = [
+    "SECTIONS",
+    "BenchResult",
+    "default_robots",
+    "machine_info",
+    "run",
+    "time_call",
+    "time_pair",
+]
+
+#: Section name -> function(robot, quick) returning rows.
+SECTIONS: dict[str, Callable[[Robot, bool], list[BenchResult]]] = {
+    "model": lambda robot, quick: bench_model(
+        robot, number=300 if quick else 2000, repeat=3 if quick else 7
+    ),
+}
+
+TIAGO_URDF = "example-robot-data:tiago_description/robots/tiago_no_hand.urdf"
+
+
+def default_robots() -> list[Robot]:
+    """The paper's robot and TIAGo (example-robot-data)."""
+    return [
+        Robot.from_urdf(),
+        Robot.from_urdf(
+            TIAGO_URDF, wheels=("wheel_right_joint", "wheel_left_joint"), ee_frame="arm_tool_link"
+        ),
+    ]
+
+
+def machine_info() -> dict:
+    """Facts that make two runs comparable."""
+    return {
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "cpus": os.cpu_count(),
+        "pinocchio": pin.__version__,
+        "numpy": np.__version__,
+    }
+
+
+def run(
+    sections: Sequence[str] | None = None,
+    quick: bool = False,
+    robots: Sequence[Robot] | None = None,
+) -> list[BenchResult]:
+    """Run the named sections (all when ``None``) on ``robots`` (both by default)."""
+    names = list(SECTIONS) if sections is None else list(sections)
+    unknown = [n for n in names if n not in SECTIONS]
+    if unknown:
+        from ..errors import WmmError
+
+        raise WmmError(
+            f"unknown benchmark section(s) {unknown}; sections are: {', '.join(SECTIONS)}"
+        )
+    robots = list(robots) if robots is not None else default_robots()
+    rows: list[BenchResult] = []
+    for name in names:
+        for robot in robots:
+            rows.extend(SECTIONS[name](robot, quick))
+    return rows

@@ -1,0 +1,214 @@
+"""The ``wmm`` command line.
+
+Exit codes (docs/cli.md):
+
+* 0: success;
+* 1: the run finished but missed its goal (``success: false`` in summary.json);
+* 2: bad input: usage, a malformed or inconsistent scenario, a missing file,
+  an unreachable target;
+* 3: the simulation stopped abnormally (diverged, NaN, singular mass matrix);
+* 4: an internal error (a bug: please report it with ``--debug`` output);
+* 130: interrupted (Ctrl-C); nothing half-written is left behind.
+
+Only this module parses arguments; every command is a function of ``argv`` so
+that tests call :func:`main` directly as well as through a subprocess.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from collections.abc import Sequence
+
+from . import __version__
+from .errors import WmmError
+
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_FAILED",
+    "EXIT_INTERNAL",
+    "EXIT_INTERRUPTED",
+    "EXIT_OK",
+    "EXIT_SIM",
+    "main",
+]
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_BAD_INPUT = 2
+EXIT_SIM = 3
+EXIT_INTERNAL = 4
+EXIT_INTERRUPTED = 130
+
+log = logging.getLogger("wmm")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that exits with :data:`EXIT_BAD_INPUT` (argparse's own code is also 2)."""
+
+    def error(self, message: str):  # pragma: no cover - argparse calls sys.exit
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def _add_robot_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("urdf", help="URDF file, or example-robot-data:<path below robots/>")
+    p.add_argument("--wheels", nargs=2, metavar=("RIGHT", "LEFT"), help="wheel joint names")
+    p.add_argument("--ee", dest="ee_frame", help="end-effector frame (default: ee_link or ee)")
+    p.add_argument("--lookahead", type=float, help="distance d [m] of P_c ahead of the axle")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="wmm",
+        description="Plan and control wheeled mobile manipulators (IMECE2014-38639 on Pinocchio).",
+        epilog="Exit codes: 0 ok, 1 goal missed, 2 bad input, 3 simulation stopped, 4 internal error.",
+    )
+    parser.add_argument("--version", action="version", version=f"wmm {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks and debug logs")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    p_info = sub.add_parser(
+        "info",
+        help="summarise a robot model (URDF)",
+        description="Load a URDF as a "
+        "differential-drive mobile manipulator and print its model summary.",
+    )
+    _add_robot_args(p_info)
+    p_info.add_argument("--json", action="store_true", help="print JSON instead of text")
+    p_info.set_defaults(func=_cmd_info)
+
+    p_bench = sub.add_parser(
+        "bench",
+        help="run the benchmarks",
+        description="Time wmm's hot paths "
+        "against the bare Pinocchio calls they make, in the same run.",
+    )
+    p_bench.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p_bench.add_argument(
+        "--section",
+        action="append",
+        dest="sections",
+        metavar="NAME",
+        help="run only this section (repeatable)",
+    )
+    p_bench.add_argument(
+        "--quick", action="store_true", help="fewer repetitions (for a smoke test)"
+    )
+    p_bench.set_defaults(func=_cmd_bench)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``wmm`` command line with ``argv`` (``sys.argv[1:]`` when ``None``)."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, usage errors
+        return int(exc.code or 0)
+    logging.basicConfig(
+        level=logging.DEBUG if args.debug else logging.WARNING,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+    if args.command is None:
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    try:
+        return int(args.func(args))
+    except WmmError as exc:
+        if args.debug:
+            raise
+        print(f"wmm: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("wmm: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # a bug: say so, without a bare traceback
+        if args.debug:
+            raise
+        print(
+            f"wmm: internal error: {type(exc).__name__}: {exc}\n"
+            "  (this is a bug in wmm; run again with --debug for the traceback)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL
+
+
+# ---------------------------------------------------------------- commands
+def _load_robot(args: argparse.Namespace):
+    from .model import Robot
+
+    return Robot.from_urdf(
+        args.urdf, wheels=args.wheels, ee_frame=args.ee_frame, lookahead=args.lookahead
+    )
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    from .model.summary import model_summary
+
+    summary = model_summary(_load_robot(args))
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return EXIT_OK
+    d = summary["drive"]
+    lines = [
+        f"robot      {summary['name']}  ({summary['urdf']})",
+        f"dimensions nq = {summary['nq']} (q = [{', '.join(summary['q'])}])",
+        f"           nv = {summary['nv']} (v = [{', '.join(summary['v'])}])",
+        f"task       X = [{', '.join(summary['task'])}]",
+        f"drive      wheels {d['right_wheel']} (right), {d['left_wheel']} (left)",
+        f"           R = {d['wheel_radius_R_m']:.4g} m, b = {d['half_track_b_m']:.4g} m, "
+        f"d = {d['offset_d_m']:.4g} m (P_c ahead of the axle)",
+        f"mass       platform {summary['platform_mass_kg']:.4g} kg, total {summary['total_mass_kg']:.4g} kg",
+        f"ee frame   {summary['end_effector_frame']}",
+        "arm joints name                  type        lower [rad|m] upper [rad|m]  effort  body kg",
+    ]
+    for j in summary["arm_joints"]:
+        lines.append(
+            f"           {j['name']:<21} {j['type'] or '?':<11} {j['lower']:>13.4g} {j['upper']:>13.4g} "
+            f"{j['effort_limit']:>7.4g} {j['body_mass_kg']:>8.4g}"
+        )
+    n = summary["at_neutral"]
+    lines.append(
+        "at neutral ee = [{}] m, manipulability task {:.4g}, arm {:.4g}, sigma_min {:.4g}".format(
+            ", ".join(f"{x:.4g}" for x in n["ee_position_m"]),
+            n["task_manipulability"],
+            n["arm_manipulability"],
+            n["task_sigma_min"],
+        )
+    )
+    lines.append(f"collision  {len(summary['collision_geometry'])} links with collision geometry")
+    print("\n".join(lines))
+    return EXIT_OK
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from . import bench
+
+    rows = bench.run(args.sections, quick=args.quick)
+    if args.json:
+        print(
+            json.dumps(
+                {"machine": bench.machine_info(), "results": [r.as_dict() for r in rows]}, indent=2
+            )
+        )
+        return EXIT_OK
+    print(f"wmm bench  ({', '.join(f'{k} {v}' for k, v in bench.machine_info().items())})")
+    header = (
+        f"{'section':<9} {'robot':<6} {'what':<34} {'value':>12} {'bare':>10} {'ratio':>7}  note"
+    )
+    print(header)
+    print("-" * len(header))
+    for r in rows:
+        base = "" if r.baseline is None else f"{r.baseline:10.3g}"
+        ratio = "" if r.ratio is None else f"{r.ratio:6.2f}x"
+        print(
+            f"{r.section:<9} {r.robot:<6} {r.name:<34} {r.value:10.4g} {r.unit:<2}{base:>10} {ratio:>7}  {r.note}"
+        )
+    return EXIT_OK
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
