@@ -1,7 +1,8 @@
 """``wmm bench``: performance figures as ratios measured in the same run.
 
 Sections (each a module): ``model`` (task Jacobian and reduced dynamics against
-the bare Pinocchio calls they make). Later layers add their own sections.
+the bare Pinocchio calls they make), ``control`` (one closed-loop step against
+its bare Pinocchio calls, and the real-time factor of a 10 s tracking run).
 Speed is never asserted in tests; compare the JSON of two runs instead.
 """
 
@@ -15,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..model import Robot
+from .control import bench_control
 from .model import bench_model
 from .timing import BenchResult, time_call, time_pair
 
@@ -33,6 +35,7 @@ SECTIONS: dict[str, Callable[[Robot, bool], list[BenchResult]]] = {
     "model": lambda robot, quick: bench_model(
         robot, number=300 if quick else 2000, repeat=3 if quick else 7
     ),
+    "control": bench_control,
 }
 
 TIAGO_URDF = "example-robot-data:tiago_description/robots/tiago_no_hand.urdf"

@@ -1,0 +1,306 @@
+r"""Task-space computed-torque control, Eqs. (21)-(24).
+
+With the task error :math:`e = X_d - X` and the commanded task acceleration
+
+.. math:: a_x = \ddot X_d + k_v \dot e + k_p e,
+
+the resolved acceleration of Eq. (21) is :math:`\dot v = J^{-1}(a_x - \dot J v)`
+and the torque is Eq. (11) solved for :math:`\tau`:
+
+.. math:: \tau = B^{-1} (M \dot v + h)
+         = M_x (\ddot X_d + k_v \dot e + k_p e) + C_x + G_x,
+
+with :math:`M_x = B^{-1} M J^{-1}`, :math:`C_x = B^{-1}(C - M J^{-1}\dot J v)`,
+:math:`G_x = B^{-1} G` of Eq. (22): Eq. (24). On the exact model the closed
+loop is :math:`\ddot e + k_v \dot e + k_p e = 0`, Eq. (23).
+
+**Which inverse.** ``J^#`` is the damped least-squares inverse
+:math:`J^T (J J^T + \lambda^2 I)^{-1}`, with :math:`\lambda = 0` away from
+singularities, where it is the exact :math:`J^{-1}` for a square J (the paper's
+robot) and the minimum-norm pseudo-inverse for a wide J (TIAGo, 5 x 12).
+When the smallest singular value :math:`\sigma_{min}` of J falls below
+``sigma_threshold``, the damping grows continuously,
+:math:`\lambda^2 = \lambda_{max}^2 (1 - (\sigma_{min}/\sigma_{thr})^2)`
+(Maciejewski & Klein's variable damping), which bounds
+:math:`\|J^\#\| \le 1/(2\lambda)` and so the torques; the controller logs when
+damping engages and releases. The damping acts on the singular values of J, so
+:math:`\lambda` is in J's units (m/rad), which is why the inverse is not
+inertia-weighted: the torque is still dynamically exact for the chosen
+:math:`\dot v`, only the choice of :math:`\dot v` among those that realise
+:math:`a_x` is kinematic.
+
+**Redundancy.** For a wide J the null space is used for posture damping:
+:math:`\dot v \mathrel{+}= (I - J^\# J)\,\dot v_0`,
+:math:`\dot v_0 = -k_d v - k_p^{null} (q_{arm} - q_{rest})` on the arm joints
+(the rate damping also on the wheels), so that self-motions (TIAGo's head and
+elbow) do not drift.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import NamedTuple
+
+import numpy as np
+from scipy.linalg import lapack
+
+from ..errors import ControlError
+from ..model.kernel import RobotKernel, TaskTerms
+from ..model.robot import Robot
+from ..params import ControlParams
+from .gains import TASK_DIM, TaskGains
+
+__all__ = ["ComputedTorqueController", "ControlOutput", "TaskReference", "ZeroTorqueController"]
+
+log = logging.getLogger(__name__)
+
+
+class TaskReference(NamedTuple):
+    """Desired task motion at one instant.
+
+    Attributes:
+        X_d: (5,) desired ``[x_e, y_e, z_e, x_c, y_c]`` [m].
+        Xd_dot: (5,) its rate [m/s].
+        Xd_ddot: (5,) its acceleration [m/s^2].
+    """
+
+    X_d: np.ndarray
+    Xd_dot: np.ndarray
+    Xd_ddot: np.ndarray
+
+
+class ControlOutput(NamedTuple):
+    """One evaluation of the controller.
+
+    Attributes:
+        tau: (nv,) torques ``[tau_r, tau_l, arm...]`` [N m] (after saturation).
+        X: (5,) task position [m].
+        X_dot: (5,) task rate ``J v`` [m/s].
+        e: (5,) task error ``X_d - X`` [m].
+        e_dot: (5,) task rate error [m/s].
+        v_dot: (nv,) resolved acceleration, Eq. (21).
+        sigma_min: smallest singular value of J [m/rad].
+        manipulability: Yoshikawa's ``sqrt(det(J J^T))`` of J.
+        damping: lambda of the damped inverse (0 when not damped) [m/rad].
+        damped: the damped inverse was active.
+        saturated: at least one torque was clipped to its limit.
+    """
+
+    tau: np.ndarray
+    X: np.ndarray
+    X_dot: np.ndarray
+    e: np.ndarray
+    e_dot: np.ndarray
+    v_dot: np.ndarray
+    sigma_min: float
+    manipulability: float
+    damping: float
+    damped: bool
+    saturated: bool
+
+
+class ComputedTorqueController:
+    """Computed-torque control of the task ``X = [x_e, y_e, z_e, x_c, y_c]``.
+
+    Args:
+        robot: the robot.
+        params: gains and thresholds (:class:`~wmm.params.ControlParams`).
+        gains: explicit gains; default critically damped from ``params``.
+        rest_posture: (n_arm,) arm posture the null-space term pulls towards
+            (redundant robots); default: the posture at the first call.
+        torque_limit: (nv,) [N m] limits used when ``params.torque_limits``;
+            default the URDF's effort limits.
+        dynamics: forward-dynamics method of the internal kernel (unused by
+            the controller itself; shared with the simulator's choice).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        params: ControlParams | None = None,
+        gains: TaskGains | None = None,
+        rest_posture: np.ndarray | None = None,
+        torque_limit: np.ndarray | None = None,
+    ) -> None:
+        self.robot = robot
+        self.params = params or ControlParams()
+        self.gains = gains or TaskGains.from_params(self.params)
+        self.kernel = RobotKernel(robot)
+        self.nv = robot.nv
+        self.redundant = robot.nv > TASK_DIM
+        if robot.nv < TASK_DIM:
+            raise ControlError(
+                f"{robot.name} has {robot.nv} inputs for {TASK_DIM} task coordinates; task-space control needs nv >= 5"
+            )
+        self.rest_posture = (
+            None if rest_posture is None else robot.check_q(np.r_[0, 0, 0, rest_posture])[3:]
+        )
+        limit = (
+            robot.effort_limit if torque_limit is None else np.asarray(torque_limit, dtype=float)
+        )
+        if limit.shape != (robot.nv,) or np.any(limit <= 0):
+            raise ControlError(f"torque_limit must be ({robot.nv},) positive values, got {limit}")
+        self.torque_limit = limit
+        B = robot.input_matrix
+        self._B_inv = None if np.array_equal(B, np.eye(robot.nv)) else np.linalg.inv(B)
+        self._kp = self.gains.kp
+        self._kv = self.gains.kv
+        self._thr = self.params.sigma_threshold
+        self._lam_max2 = self.params.damping_max**2
+        self._eye_task = np.eye(TASK_DIM)
+        self._damped_prev = False
+        self._saturated_prev = False
+
+    def reset(self) -> None:
+        """Forget the logged damping/saturation state (the rest posture is kept)."""
+        self._damped_prev = False
+        self._saturated_prev = False
+
+    def compute(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        ref: TaskReference,
+        wheel_angles: np.ndarray | None = None,
+        t: float | None = None,
+        terms: TaskTerms | None = None,
+    ) -> ControlOutput:
+        """Torques of Eq. (24) at state ``(q, v)`` for the reference ``ref``.
+
+        Args:
+            q, v: state (reduced configuration and independent velocities).
+            ref: desired task motion.
+            wheel_angles: (2,) [rad], for the exact inertia of robots whose
+                wheels are not axisymmetric.
+            t: [s] time, only for log messages.
+            terms: the kinematic and dynamic terms at ``(q, v)`` if the caller
+                has them already (the simulator does).
+
+        Raises:
+            ControlError: the torque came out non-finite (a NaN state or
+                reference); the message names the entries.
+        """
+        if terms is None:
+            terms = self.kernel.task_terms(q, v, wheel_angles)
+        J, M, h = terms.J, terms.M, terms.h
+        X_dot = J @ v
+        e = ref.X_d - terms.X
+        e_dot = ref.Xd_dot - X_dot
+        rhs = ref.Xd_ddot + self._kv * e_dot + self._kp * e - terms.drift
+
+        _, s, _, info = lapack.dgesdd(J, compute_uv=0)
+        sv = s.tolist()
+        manip = math.prod(sv)
+        if info != 0 or not math.isfinite(manip):
+            raise ControlError(f"the SVD of the task Jacobian failed (non-finite J at q = {q})")
+        sigma_min = sv[-1] if len(sv) == TASK_DIM else 0.0
+        lam2 = 0.0
+        if sigma_min < self._thr:
+            lam2 = self._lam_max2 * (1.0 - (sigma_min / self._thr) ** 2)
+        damped = lam2 > 0.0
+
+        if not self.redundant and not damped:
+            _, _, v_dot, info = lapack.dgesv(J, rhs)
+            if info != 0:  # exactly singular: fall back to the damped inverse
+                damped, lam2 = True, self._lam_max2
+        if self.redundant or damped:
+            G = J @ J.T
+            if lam2 > 0.0:
+                G = G + lam2 * self._eye_task
+            c, info = lapack.dpotrf(G, lower=0)
+            if info != 0:
+                raise ControlError(
+                    f"J J^T + lambda^2 I is not positive definite (sigma_min = {sigma_min:.3g})"
+                )
+            y, _ = lapack.dpotrs(c, rhs)
+            v_dot = J.T @ y
+            if self.redundant:
+                if self.rest_posture is None:
+                    self.rest_posture = np.array(q[3:], dtype=float)
+                v0 = -self.params.null_damping * v
+                v0[2:] -= self.params.null_stiffness * (q[3:] - self.rest_posture)
+                y0, _ = lapack.dpotrs(c, J @ v0)
+                v_dot = v_dot + v0 - J.T @ y0
+
+        tau = M @ v_dot + h
+        if self._B_inv is not None:
+            tau = self._B_inv @ tau
+        saturated = False
+        if self.params.torque_limits:
+            lim = self.torque_limit
+            if np.any(np.abs(tau) > lim):
+                saturated = True
+                tau = np.clip(tau, -lim, lim)
+        if not math.isfinite(float(tau @ tau)):
+            bad = np.flatnonzero(~np.isfinite(tau)).tolist()
+            raise ControlError(
+                f"non-finite torque in entries {bad} (sigma_min = {sigma_min:.3g}); check the state and reference"
+            )
+        self._log_transitions(damped, saturated, sigma_min, tau, t)
+        lam = math.sqrt(lam2)
+        return ControlOutput(
+            tau, terms.X, X_dot, e, e_dot, v_dot, sigma_min, manip, lam, damped, saturated
+        )
+
+    def _log_transitions(
+        self, damped: bool, saturated: bool, sigma_min: float, tau: np.ndarray, t: float | None
+    ) -> None:
+        when = "" if t is None else f" at t = {t:.3f} s"
+        if damped != self._damped_prev:
+            if damped:
+                log.info(
+                    "damped inverse engaged%s: sigma_min = %.3g < %.3g m/rad",
+                    when,
+                    sigma_min,
+                    self._thr,
+                )
+            else:
+                log.info("damped inverse released%s: sigma_min = %.3g m/rad", when, sigma_min)
+            self._damped_prev = damped
+        if saturated != self._saturated_prev:
+            if saturated:
+                log.info("torque saturation%s: |tau| = %s", when, np.round(np.abs(tau), 3))
+            else:
+                log.info("torque saturation released%s", when)
+            self._saturated_prev = saturated
+
+
+class ZeroTorqueController:
+    """ "Controller off": zero torques, with the errors still measured (for free-motion runs).
+
+    Has the interface of :class:`ComputedTorqueController` so that the
+    simulator can run passive dynamics, e.g. to check energy conservation.
+    """
+
+    def __init__(self, robot: Robot, params: ControlParams | None = None) -> None:
+        self.robot = robot
+        self.params = params or ControlParams()
+        self.kernel = RobotKernel(robot)
+
+    def reset(self) -> None:
+        """Nothing to reset."""
+
+    def compute(
+        self, q, v, ref: TaskReference, wheel_angles=None, t=None, terms: TaskTerms | None = None
+    ) -> ControlOutput:
+        """Zero torque; errors, rates and measures as :meth:`ComputedTorqueController.compute`."""
+        if terms is None:
+            terms = self.kernel.task_terms(q, v, wheel_angles)
+        X_dot = terms.J @ v
+        s = np.linalg.svd(terms.J, compute_uv=False)
+        sigma_min = float(s[-1]) if len(s) == TASK_DIM else 0.0
+        zero = np.zeros(self.robot.nv)
+        return ControlOutput(
+            zero,
+            terms.X,
+            X_dot,
+            ref.X_d - terms.X,
+            ref.Xd_dot - X_dot,
+            zero.copy(),
+            sigma_min,
+            float(np.prod(s)),
+            0.0,
+            False,
+            False,
+        )

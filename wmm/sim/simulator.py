@@ -1,0 +1,335 @@
+r"""Closed-loop simulation: computed-torque control on the reduced dynamics, RK4.
+
+The state is ``(q, theta_w, v)``: the reduced configuration, the two wheel
+angles and the independent velocities. Its rate is
+
+.. math:: \dot q = H(q) v,\quad \dot\theta_w = [w_r, w_l],\quad
+          \dot v = M^{-1}(B\tau - h)\ \text{(Eq. 11)},
+
+integrated with the classical fourth-order Runge-Kutta method at a fixed step
+``dt`` in the reduced coordinates (a plain ODE in R^n, so the method keeps its
+order). The controller runs every ``1 / control_rate`` and its torque is held
+over the period (zero-order hold). At a control update the first RK4 stage
+reuses the controller's ``M`` and ``h``.
+
+A run ends when its duration is over (``completed``), when the reference or a
+callback raises :class:`StopSimulation` (``stopped``), or when it cannot go on
+(``diverged``: a non-finite state, a mass matrix that is not positive
+definite, a task error past ``max_task_error``, a controller failure). It never
+raises for those: the :class:`~wmm.sim.trajectory.Trajectory` says why.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from typing import Protocol
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg import lapack
+
+from ..control.computed_torque import (
+    ComputedTorqueController,
+    ControlOutput,
+    TaskReference,
+    ZeroTorqueController,
+)
+from ..errors import ControlError, SimulationError
+from ..model.kernel import RobotKernel
+from ..model.robot import Robot
+from ..params import SimParams
+from .trajectory import Trajectory
+
+__all__ = ["ReferenceSource", "Simulator", "StopSimulation"]
+
+log = logging.getLogger(__name__)
+
+
+class StopSimulation(Exception):
+    """Raised by a reference source or callback to end a run early.
+
+    Args:
+        reason: why (goes to :attr:`Trajectory.reason`).
+        diverged: True if the run failed (status ``diverged``), False for a
+            normal end (status ``stopped``).
+    """
+
+    def __init__(self, reason: str, diverged: bool = False) -> None:
+        super().__init__(reason)
+        self.reason = reason
+        self.diverged = diverged
+
+
+class ReferenceSource(Protocol):
+    """Anything that gives the desired task motion at time ``t`` [s].
+
+    ``last`` is the controller's previous output (``None`` at the start): a
+    planner uses its errors for motion feedback.
+    """
+
+    def __call__(
+        self, t: float, q: np.ndarray, v: np.ndarray, last: ControlOutput | None
+    ) -> TaskReference: ...
+
+
+#: Signature of the per-sample callback: ``(t, q, v, control_output)``.
+Callback = Callable[[float, np.ndarray, np.ndarray, ControlOutput], None]
+
+
+class Simulator:
+    """Simulates a robot under a computed-torque controller.
+
+    Args:
+        robot: the robot.
+        controller: the controller (built for ``robot``).
+        params: step, control rate, duration, error bound, recording.
+        dynamics: ``"kkt"`` (default) or ``"reduced"`` forward dynamics
+            (:mod:`wmm.model.kernel`); both solve Eq. (11).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        controller: ComputedTorqueController | ZeroTorqueController | None = None,
+        params: SimParams | None = None,
+        dynamics: str = "kkt",
+    ) -> None:
+        self.robot = robot
+        self.controller = controller or ComputedTorqueController(robot)
+        if self.controller.robot is not robot:
+            raise SimulationError("the controller was built for another Robot instance")
+        self.params = params or SimParams()
+        self.kernel = RobotKernel(robot, dynamics=dynamics)
+        self.model = robot.model
+        self._nq, self._nv = robot.nq, robot.nv
+        d = robot.drive
+        self._k_u = d.wheel_radius / 2.0
+        self._k_w = d.wheel_radius / (2.0 * d.half_track)
+        self._d = d.offset
+
+    # ------------------------------------------------------------------ rates
+    def _rate(
+        self, y: np.ndarray, tau_joint: np.ndarray, v_dot: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Rate of the flat state ``y = [q, theta_w, v]``: ``[H(q) v, v[:2], v_dot]``."""
+        nq, nv = self._nq, self._nv
+        q = y[:nq]
+        v = y[nq + 2 :]
+        if v_dot is None:
+            v_dot = self.kernel.forward_dynamics_full(q, v, tau_joint, y[nq : nq + 2])
+        yd = np.empty(nq + 2 + nv)
+        wr, wl = v[0], v[1]
+        u = self._k_u * (wr + wl)
+        w = self._k_w * (wr - wl)
+        phi = q[2]
+        c, s = math.cos(phi), math.sin(phi)
+        yd[0] = u * c - self._d * w * s  # Eq. (6)
+        yd[1] = u * s + self._d * w * c
+        yd[2] = w
+        yd[3:nq] = v[2:]
+        yd[nq] = wr
+        yd[nq + 1] = wl
+        yd[nq + 2 :] = v_dot
+        return yd
+
+    def step(self, y: np.ndarray, tau: np.ndarray, v_dot0: np.ndarray | None = None) -> np.ndarray:
+        """One classical RK4 step of ``dt`` from the flat state ``y = [q, theta_w, v]``
+        with the torque ``tau`` held (zero-order hold).
+
+        Args:
+            y: (nq + 2 + nv,) state.
+            tau: (nv,) torques [N m].
+            v_dot0: the acceleration at ``y`` if known (the controller's ``M``
+                and ``h`` give it at a control update).
+        """
+        dt = self.params.dt
+        tj = self.kernel.joint_torque(tau)
+        k1 = self._rate(y, tj, v_dot0)
+        k2 = self._rate(y + (0.5 * dt) * k1, tj)
+        k3 = self._rate(y + (0.5 * dt) * k2, tj)
+        k4 = self._rate(y + dt * k3, tj)
+        return y + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+
+    # -------------------------------------------------------------------- run
+    def run(
+        self,
+        reference: ReferenceSource,
+        q0: np.ndarray,
+        v0: np.ndarray | None = None,
+        wheel_angles0: np.ndarray | None = None,
+        duration: float | None = None,
+        callback: Callback | None = None,
+    ) -> Trajectory:
+        """Simulate from ``(q0, v0)`` for ``duration`` [s] (default ``params.duration``)."""
+        robot, p = self.robot, self.params
+        nq = robot.nq
+        q = robot.check_q(q0, "q0")
+        v = np.zeros(robot.nv) if v0 is None else robot.check_v(v0, "v0")
+        w = np.zeros(2) if wheel_angles0 is None else np.array(wheel_angles0, dtype=float)
+        y = np.concatenate([q, w, v])
+        duration = p.duration if duration is None else float(duration)
+        if not (math.isfinite(duration) and duration >= 0):
+            raise SimulationError(f"duration must be finite and >= 0, got {duration}")
+        dt = p.dt
+        n_steps = round(duration / dt)
+        spc = p.steps_per_control
+        n_records = n_steps // (spc * p.record_every) + 1
+        rec = _Recorder(n_records, robot.nq, robot.nv)
+        kernel, ctrl = self.kernel, self.controller
+        data = kernel.data
+        ctrl.reset()
+        thr = ctrl.params.sigma_threshold
+        max_err = p.max_task_error
+        status, reason = "completed", f"reached the end of the run at t = {n_steps * dt:.6g} s"
+        last: ControlOutput | None = None
+        tau = np.zeros(robot.nv)
+        t0_wall = time.perf_counter()
+        k = 0
+        try:
+            while True:
+                t = k * dt
+                q, w, v = y[:nq], y[nq : nq + 2], y[nq + 2 :]
+                v_dot0 = None
+                if k % spc == 0:
+                    terms = kernel.task_terms(q, v, w)
+                    ref = reference(t, q, v, last)
+                    out = ctrl.compute(q, v, ref, w, t, terms)
+                    tau = out.tau
+                    last = out
+                    if (k // spc) % p.record_every == 0:
+                        twist = terms.platform_twist
+                        residual = (
+                            twist[0] * math.sin(q[2])
+                            - twist[1] * math.cos(q[2])
+                            + self._d * twist[2]
+                        )
+                        energy = 0.5 * float(v @ terms.M @ v) + pin.computePotentialEnergy(
+                            self.model, data, kernel.full_q(q, w)
+                        )
+                        _, s_arm, _, _ = lapack.dgesdd(terms.J[:3, 2:], compute_uv=0)
+                        arm_manip = float(np.prod(s_arm)) if len(s_arm) == 3 else 0.0
+                        rec.add(t, q, w, v, out, ref, arm_manip, residual, energy)
+                        if callback is not None:
+                            callback(t, q, v, out)
+                    err = float(np.linalg.norm(out.e))
+                    if not err <= max_err:
+                        raise _Diverged(
+                            f"task error |X_d - X| = {err:.4g} m exceeded max_task_error = {max_err:g} m at t = {t:.4g} s"
+                        )
+                    if k >= n_steps:
+                        break
+                    v_dot0 = kernel.solve_reduced(terms.M, terms.h, kernel.input_torque(tau))
+                elif k >= n_steps:
+                    break
+                y = self.step(y, tau, v_dot0)
+                k += 1
+                if not math.isfinite(float(y @ y)):  # one check for NaN, Inf and overflow
+                    bad = np.flatnonzero(~np.isfinite(y)).tolist()
+                    raise _Diverged(
+                        f"non-finite state at t = {k * dt:.4g} s (entries {bad} of [q, wheel angles, v])"
+                    )
+        except StopSimulation as stop:
+            status = "diverged" if stop.diverged else "stopped"
+            reason = stop.reason
+        except _Diverged as exc:
+            status, reason = "diverged", str(exc)
+        except ControlError as exc:
+            status, reason = "diverged", f"controller failed at t = {k * dt:.4g} s: {exc}"
+        except SimulationError as exc:
+            status, reason = "diverged", f"dynamics failed at t = {k * dt:.4g} s: {exc}"
+        except (RuntimeError, ValueError) as exc:  # Pinocchio's exceptions are RuntimeErrors
+            status, reason = (
+                "diverged",
+                f"Pinocchio failed at t = {k * dt:.4g} s ({type(exc).__name__}: {exc})",
+            )
+        wall = time.perf_counter() - t0_wall
+        if status != "completed":
+            log.info("simulation %s: %s", status, reason)
+        return rec.finish(
+            sigma_threshold=thr,
+            status=status,
+            reason=reason,
+            steps=k,
+            wall_time=wall,
+            dt=dt,
+            control_period=spc * dt,
+        )
+
+
+class _Diverged(Exception):
+    pass
+
+
+class _Recorder:
+    """Preallocated arrays for a :class:`Trajectory`."""
+
+    def __init__(self, n: int, nq: int, nv: int) -> None:
+        self.n = 0
+        self.t = np.empty(n)
+        self.q = np.empty((n, nq))
+        self.w = np.empty((n, 2))
+        self.v = np.empty((n, nv))
+        self.tau = np.empty((n, nv))
+        self.X = np.empty((n, 5))
+        self.X_d = np.empty((n, 5))
+        self.Xd_dot = np.empty((n, 5))
+        self.e = np.empty((n, 5))
+        self.e_dot = np.empty((n, 5))
+        self.manip = np.empty(n)
+        self.arm_manip = np.empty(n)
+        self.sigma = np.empty(n)
+        self.damped = np.empty(n, dtype=bool)
+        self.saturated = np.empty(n, dtype=bool)
+        self.residual = np.empty(n)
+        self.energy = np.empty(n)
+
+    def add(
+        self, t, q, w, v, out: ControlOutput, ref: TaskReference, arm_manip, residual, energy
+    ) -> None:
+        i = self.n
+        if i >= len(self.t):  # pragma: no cover - sized exactly
+            return
+        self.t[i] = t
+        self.q[i] = q
+        self.w[i] = w
+        self.v[i] = v
+        self.tau[i] = out.tau
+        self.X[i] = out.X
+        self.X_d[i] = ref.X_d
+        self.Xd_dot[i] = ref.Xd_dot
+        self.e[i] = out.e
+        self.e_dot[i] = out.e_dot
+        self.manip[i] = out.manipulability
+        self.arm_manip[i] = arm_manip
+        self.sigma[i] = out.sigma_min
+        self.damped[i] = out.damped
+        self.saturated[i] = out.saturated
+        self.residual[i] = residual
+        self.energy[i] = energy
+        self.n = i + 1
+
+    def finish(self, **kwargs) -> Trajectory:
+        n = self.n
+        return Trajectory(
+            t=self.t[:n].copy(),
+            q=self.q[:n].copy(),
+            wheel_angles=self.w[:n].copy(),
+            v=self.v[:n].copy(),
+            tau=self.tau[:n].copy(),
+            X=self.X[:n].copy(),
+            X_d=self.X_d[:n].copy(),
+            Xd_dot=self.Xd_dot[:n].copy(),
+            e=self.e[:n].copy(),
+            e_dot=self.e_dot[:n].copy(),
+            manipulability=self.manip[:n].copy(),
+            arm_manipulability=self.arm_manip[:n].copy(),
+            sigma_min=self.sigma[:n].copy(),
+            damped=self.damped[:n].copy(),
+            saturated=self.saturated[:n].copy(),
+            constraint_residual=self.residual[:n].copy(),
+            energy=self.energy[:n].copy(),
+            **kwargs,
+        )
