@@ -194,3 +194,34 @@ def test_axle_centre_does_not_slip(any_robot, rng):
                 oMi.rotation @ vel.angular, contact - oMi.translation
             )
             assert_close(world_v, np.zeros(3), atol=1e-12, what=f"{name} contact velocity")
+
+
+def test_ee_configuration_jacobian_matches_fd(any_robot, rng):
+    robot = any_robot
+    for _ in range(30):
+        q = robot.random_configuration(rng)
+        dq = rng.normal(size=robot.nq)
+        fd = fd_derivative(lambda eps: robot.ee_position(q + eps * dq), h=1e-3)
+        assert_close(robot.ee_configuration_jacobian(q) @ dq, fd, atol=1e-7, what="dp_e/dq")
+
+
+def test_configuration_inertia(any_robot, rng):
+    """1/2 dq^T M_q dq is the kinetic energy of the free-coordinate motion dq (wheels still)."""
+    robot = any_robot
+    model, data = robot.model, robot.model.createData()
+    total = pin.computeTotalMass(model)
+    for _ in range(10):
+        q = robot.random_configuration(rng)
+        Mq = robot.configuration_inertia(q)
+        assert_close(Mq, Mq.T, atol=1e-12)
+        assert Mq[0, 0] == pytest.approx(total) and Mq[1, 1] == pytest.approx(total)
+        dq = rng.normal(size=robot.nq)
+        # The same motion by finite differences of Pinocchio's configuration.
+        qf0 = robot.full_configuration(q)
+        h = 1e-6
+        vf = pin.difference(
+            model, robot.full_configuration(q - h * dq), robot.full_configuration(q + h * dq)
+        ) / (2 * h)
+        assert 0.5 * dq @ Mq @ dq == pytest.approx(
+            pin.computeKineticEnergy(model, data, qf0, vf), rel=1e-6
+        )

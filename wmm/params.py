@@ -14,7 +14,14 @@ from dataclasses import dataclass, fields
 
 from .errors import ConfigurationError
 
-__all__ = ["ControlParams", "SimParams", "check_fields"]
+__all__ = [
+    "ControlParams",
+    "GAParams",
+    "PlannerParams",
+    "PotentialParams",
+    "SimParams",
+    "check_fields",
+]
 
 
 def _positive(obj, *names: str, allow_zero: bool = False) -> None:
@@ -121,3 +128,218 @@ class SimParams:
     def steps_per_control(self) -> int:
         """Integrator steps per control update."""
         return round(1.0 / (self.dt * self.control_rate))
+
+
+@dataclass(frozen=True)
+class GAParams:
+    """Multi-objective genetic algorithm for redundancy resolution (Section 3, items I-IV).
+
+    Attributes:
+        pop_size: [-] NSGA-II population. 40 covers the 6 variables of the
+            paper's robot with the repair step; more costs time, not quality
+            (measured in docs/redundancy.md).
+        max_generations: [-] budget of generations (item I: the search goes on
+            until the end-effector error meets the tolerance or this runs out).
+        min_generations: [-] generations run even when a feasible solution is
+            found at once, so that the objectives are improved.
+        patience: [-] stop after this many generations without improvement of
+            the chosen solution, once a feasible one exists.
+        ee_tolerance: [m] end-effector position error accepted (item I).
+        manipulability_threshold: [m^3/rad^3 for the paper's arm] smallest
+            accepted Yoshikawa manipulability of the arm's position Jacobian
+            (the singularity-avoidance constraint). The paper's arm reaches
+            about 0.19 at best; 0.08 keeps ``l2 l3 |sin th3| r >= 0.08``, e.g.
+            a reach r of 0.4 m with the elbow at 53 deg, with room for the
+            posture to drift while the platform follows (the GA's least-energy
+            solutions sit on this boundary).
+        joint_margin: [rad or m] candidates keep their arm joints this far
+            inside the URDF limits (item II), so that the drift of the posture
+            during the motion does not run into a limit at once.
+        clearance_margin: [m] smallest accepted robot-obstacle distance (item IV).
+        trail: [m] when the planner gives the direction of travel, the platform
+            must stay at least this far behind the end-effector along it (item IV).
+        placement_radius: [m] half-size of the square of platform positions
+            searched around the end-effector target: the arm's horizontal reach
+            (l2 + l3 = 1 m) plus a margin for the platform body.
+        repair_iterations: [-] damped Newton steps that pull each candidate's
+            end-effector onto the target (a Lamarckian repair; item I).
+        repair_platform_weight: [-] how much stiffer the platform coordinates
+            are than the arm joints in the repair (the arm moves first).
+        seed: [-] seed of the random generator; the same seed gives the same result.
+        time_budget: [s] wall-clock budget of one call.
+    """
+
+    pop_size: int = 40
+    max_generations: int = 60
+    min_generations: int = 4
+    patience: int = 4
+    ee_tolerance: float = 0.005
+    manipulability_threshold: float = 0.08
+    joint_margin: float = 0.1
+    clearance_margin: float = 0.1
+    trail: float = 0.1
+    placement_radius: float = 1.3
+    repair_iterations: int = 4
+    repair_platform_weight: float = 10.0
+    seed: int = 0
+    time_budget: float = 5.0
+
+    def __post_init__(self) -> None:
+        for name in (
+            "pop_size",
+            "max_generations",
+            "min_generations",
+            "patience",
+            "repair_iterations",
+            "seed",
+        ):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
+                raise ConfigurationError(f"GAParams.{name} must be an integer >= 0, got {value!r}")
+        if self.pop_size < 4:
+            raise ConfigurationError(f"GAParams.pop_size must be >= 4, got {self.pop_size}")
+        if self.max_generations < 1:
+            raise ConfigurationError(
+                f"GAParams.max_generations must be >= 1, got {self.max_generations}"
+            )
+        _positive(
+            self,
+            "ee_tolerance",
+            "manipulability_threshold",
+            "placement_radius",
+            "repair_platform_weight",
+            "time_budget",
+        )
+        _positive(self, "clearance_margin", "joint_margin", "trail", allow_zero=True)
+
+
+@dataclass(frozen=True)
+class PotentialParams:
+    """The potential field, Eqs. (12)-(14).
+
+    Attributes:
+        xi: [J/m^m1] xi_1 of Eq. (13), the global target's attraction (paper: 0.5).
+        xi_ga: [J/m^m2] xi_2 of Eq. (13), the GA's temporary target (the paper
+            gives one value, xi = 0.5, which wmm takes for xi_1). 30: within D
+            the temporary target must outweigh the far target, whose gradient
+            is xi_1 |q_tar - q_rob| ~ 10 J/m 20 m away; with 0.5 the GA's
+            placement would change the platform's direction by 2 % only, and
+            with 30 a 0.3 m offset error pulls as hard as the far target.
+        eta: [J m^(2-n)] eta of Eq. (14) (paper: 0.8).
+        m1: [-] exponent of the global attraction (paper: 2).
+        m2: [-] exponent of the temporary attraction (paper: 2).
+        n: [-] exponent of rho_RT in Eq. (14) (paper: 2; 0 is the classic
+            potential, selectable with ``repulsion="classic"``).
+        rho_0: [m] influence distance of the obstacles (not given). 1 m: twice
+            the platform's half-width plus its stopping distance at the speed
+            limit (0.4^2 / 2 m = 0.08 m), so the platform turns away before it
+            is close, and small enough to pass the 4 m gaps of the paper's field.
+        D: [m] distance within which the GA's temporary target attracts (not
+            given). 2 m: twice the arm's reach, so the placement the GA finds
+            around the current end-effector is always within it.
+        repulsion: ``"ge_cui"`` (Eq. 14 with rho_RT^n) or ``"classic"`` (n = 0).
+    """
+
+    xi: float = 0.5
+    xi_ga: float = 30.0
+    eta: float = 0.8
+    m1: float = 2.0
+    m2: float = 2.0
+    n: float = 2.0
+    rho_0: float = 1.0
+    D: float = 2.0
+    repulsion: str = "ge_cui"
+
+    def __post_init__(self) -> None:
+        _positive(self, "xi", "eta", "m1", "m2", "rho_0", "D")
+        _positive(self, "xi_ga", "n", allow_zero=True)
+        if self.repulsion not in ("ge_cui", "classic"):
+            raise ConfigurationError(
+                f"PotentialParams.repulsion must be 'ge_cui' or 'classic', got {self.repulsion!r}"
+            )
+
+    @property
+    def rt_exponent(self) -> float:
+        """The exponent of rho_RT actually used: ``n``, or 0 for the classic potential."""
+        return 0.0 if self.repulsion == "classic" else self.n
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """The path generator, Eqs. (15)-(20).
+
+    Attributes:
+        rate: [Hz] how often the potential field (FCL distances, gradients) is
+            evaluated; the reference is filtered at every control update in between.
+        gradient_gain: [m/s per J/m] K_f of Eqs. (15)-(16).
+        alpha_max: [-] K of Eq. (20): the gain alpha when tracking is perfect.
+        feedback_gain: [1/m^2] the weight of beta = |Z~|^2 in Eq. (20) (the
+            paper writes it K_f as well): alpha halves at a tracking error of
+            1/sqrt(feedback_gain) (3 cm).
+        speed_ee: [m/s] speed limit of the planned end-effector motion.
+        speed_platform: [m/s] speed limit of the planned platform motion
+            (both parts are scaled by one factor, so they stay coordinated).
+        smoothing: [rad/s] natural frequency of the critically damped filter
+            that makes the planned velocity and acceleration continuous (the
+            computed-torque law needs Xd_ddot).
+        goal_tolerance: [m] end-effector distance to the target that counts as arrived.
+        goal_hold: [s] time the end-effector must stay within the tolerance and
+            slow (below 1 cm/s) before the run ends as "goal reached".
+        stall_force: [J/m] gradient norm below which, away from the target,
+            the field has a local minimum.
+        stall_window: [s] the distance to the goal must fall by
+            ``stall_progress`` within this window, else the motion is stalled
+            or oscillating.
+        stall_progress: [m] see ``stall_window``.
+        ga_trigger: [-] arm manipulability (at the measured configuration)
+            below which the GA runs again (its constraint is
+            GAParams.manipulability_threshold); the GA also runs when an arm
+            joint comes within half of GAParams.joint_margin of a limit.
+        ga_cooldown: [s] shortest time between two GA runs during the motion.
+        manipulability_floor: [-] arm manipulability below which the arm counts
+            as near-singular; ``wmm run`` reports the smallest value after the
+            start transient (which ends when the robot first tracks its
+            reference to 2 cm in a posture the GA accepts). 0.02: the
+            controller's damping engages near 0.01 on the paper's arm, the GA
+            re-plans below 0.05 and keeps 0.08; the floor sits below them.
+    """
+
+    rate: float = 100.0
+    gradient_gain: float = 1.0
+    alpha_max: float = 1.0
+    feedback_gain: float = 1000.0
+    speed_ee: float = 0.4
+    speed_platform: float = 0.4
+    smoothing: float = 4.0
+    goal_tolerance: float = 0.005
+    goal_hold: float = 0.5
+    stall_force: float = 1e-3
+    stall_window: float = 8.0
+    stall_progress: float = 0.05
+    ga_trigger: float = 0.05
+    ga_cooldown: float = 2.0
+    manipulability_floor: float = 0.02
+
+    def __post_init__(self) -> None:
+        _positive(
+            self,
+            "rate",
+            "gradient_gain",
+            "alpha_max",
+            "speed_ee",
+            "speed_platform",
+            "smoothing",
+            "goal_tolerance",
+            "stall_window",
+            "stall_progress",
+        )
+        _positive(
+            self,
+            "feedback_gain",
+            "goal_hold",
+            "stall_force",
+            "ga_trigger",
+            "ga_cooldown",
+            "manipulability_floor",
+            allow_zero=True,
+        )

@@ -98,7 +98,7 @@ def resolve_robot_path(spec: str | Path, base_dir: str | Path | None = None) -> 
         return path
     path = Path(text).expanduser()
     if not path.is_absolute() and base_dir is not None:
-        path = Path(base_dir) / path
+        path = (Path(base_dir) / path).resolve()
     if not path.is_file():
         raise ModelError(f"URDF file not found: {path}")
     return path

@@ -2,7 +2,10 @@
 
 Sections (each a module): ``model`` (task Jacobian and reduced dynamics against
 the bare Pinocchio calls they make), ``control`` (one closed-loop step against
-its bare Pinocchio calls, and the real-time factor of a 10 s tracking run).
+its bare Pinocchio calls, and the real-time factor of a 10 s tracking run),
+``collision`` (FCL distance queries against the obstacle count), ``planning``
+(one planning step against the obstacle count), ``ga`` (one GA call cold and
+warm-started, evaluations per second).
 Speed is never asserted in tests; compare the JSON of two runs instead.
 """
 
@@ -16,8 +19,11 @@ import numpy as np
 import pinocchio as pin
 
 from ..model import Robot
+from .collision import bench_collision
 from .control import bench_control
 from .model import bench_model
+from .planning import bench_planning
+from .redundancy import bench_redundancy
 from .timing import BenchResult, time_call, time_pair
 
 __all__ = [
@@ -36,6 +42,9 @@ SECTIONS: dict[str, Callable[[Robot, bool], list[BenchResult]]] = {
         robot, number=300 if quick else 2000, repeat=3 if quick else 7
     ),
     "control": bench_control,
+    "collision": bench_collision,
+    "planning": bench_planning,
+    "ga": bench_redundancy,
 }
 
 TIAGO_URDF = "example-robot-data:tiago_description/robots/tiago_no_hand.urdf"

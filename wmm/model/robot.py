@@ -458,6 +458,51 @@ class Robot:
         J_ee, _ = self._frame_jacobians(qf)
         return J_ee[:, self._arm_iv]
 
+    def ee_configuration_jacobian(self, q: np.ndarray) -> np.ndarray:
+        r"""(3, nq) derivative of the end-effector position w.r.t. the reduced ``q``.
+
+        Unlike :meth:`task_jacobian`, this treats ``q`` as free coordinates
+        (no nonholonomic constraint): columns ``e_x``, ``e_y``,
+        :math:`\hat z \times (p_e - p_c)` (a turn about the vertical through
+        P_c), then the arm's position Jacobian. It is what a placement search
+        (the genetic algorithm's repair step) needs.
+        """
+        q = self.check_q(q)
+        qf = self._full_q(q)
+        J_ee, _ = self._frame_jacobians(qf)
+        p_e = self.data.oMf[self.ee_frame_id].translation
+        out = np.zeros((3, self.nq))
+        out[0, 0] = 1.0
+        out[1, 1] = 1.0
+        out[0, 2] = -(p_e[1] - q[1])
+        out[1, 2] = p_e[0] - q[0]
+        out[:, 3:] = J_ee[:, self._arm_iv]
+        return out
+
+    def configuration_inertia(self, q: np.ndarray) -> np.ndarray:
+        r"""(nq, nq) inertia in the reduced coordinates, wheels not spinning.
+
+        :math:`M_q = T^T M_{full} T` with :math:`T` the map from
+        :math:`\dot q = [\dot x_c, \dot y_c, \dot\varphi, \dot\theta]` (free
+        coordinates) to Pinocchio's velocity; :math:`\tfrac12 \Delta q^T M_q
+        \Delta q` is the kinetic energy of moving by :math:`\Delta q` in 1 s
+        along a straight line in ``q``, the genetic algorithm's energy measure.
+        """
+        q = self.check_q(q)
+        qf = self._full_q(q)
+        c, s = np.cos(q[2]), np.sin(q[2])
+        R = np.array([[c, -s], [s, c]])
+        pcb = R @ self._pc_in_base[:2]
+        T = np.zeros((self.model.nv, self.nq))
+        i = self._root_iv
+        # O = P_c - R p_cb: O_dot = P_c_dot - phi_dot z x (R p_cb); local = R^T O_dot.
+        T[i : i + 2, 0:2] = R.T
+        T[i : i + 2, 2] = R.T @ np.array([pcb[1], -pcb[0]])
+        T[i + 2, 2] = 1.0
+        T[self._arm_iv, 3 + np.arange(self.n_arm)] = 1.0
+        M_full = pin.crba(self.model, self.data, qf)
+        return T.T @ M_full @ T
+
     # -------------------------------------------------------------- dynamics
     def reduced_dynamics(
         self, q: np.ndarray, v: np.ndarray, wheel_angles: np.ndarray | None = None

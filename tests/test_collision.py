@@ -1,0 +1,479 @@
+"""Distance queries (wmm.collision.Scene) against closed forms, brute force and finite differences."""
+
+from __future__ import annotations
+
+import math
+
+import fcl
+import numpy as np
+import pytest
+from helpers import assert_close
+
+from wmm.collision import Box, Cylinder, RobotGeometry, Scene, Sphere
+
+EE_RADIUS = 0.04  # urdf/wmm.urdf: ee_link collision sphere [m]
+PLATFORM_HALF = np.array([0.4, 0.25, 0.125])  # 0.8 x 0.5 x 0.25 box [m]
+PLATFORM_Z = 0.175  # box centre above P_c [m]
+Q_ARM_UP = np.array([0.3, -0.2, 0.4, 0.2, 0.5, -0.6])  # ee well above the ground
+
+
+def pair_of(report, body, k):
+    for p in report.pairs:
+        if p.body == body and p.obstacle_index == k:
+            return p
+    raise AssertionError(
+        f"no pair ({body}, {k}) in {[(p.body, p.obstacle_index) for p in report.pairs]}"
+    )
+
+
+def unit(v):
+    v = np.asarray(v, dtype=float)
+    return v / np.linalg.norm(v)
+
+
+def random_unit(rng, horizontal=False):
+    v = rng.normal(size=3)
+    if horizontal:
+        v[2] = 0.0
+    return unit(v)
+
+
+def rot_z(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@pytest.fixture(scope="module")
+def ee_only(paper_robot):
+    return RobotGeometry(paper_robot, bodies=["ee_link"])
+
+
+@pytest.fixture(scope="module")
+def platform_only(paper_robot):
+    return RobotGeometry(paper_robot, bodies=["base_link"])
+
+
+@pytest.fixture(scope="module")
+def paper_geometry(paper_robot):
+    return RobotGeometry(paper_robot)
+
+
+def check_pair_geometry(p, atol=1e-6):
+    """Nearest points |p_r - p_o| = |d|, along the normal, normal of unit length."""
+    diff = p.point_robot - p.point_obstacle
+    assert_close(np.linalg.norm(p.normal), 1.0, atol=1e-12, what="|normal|")
+    assert_close(np.linalg.norm(diff), abs(p.distance), atol=atol, what="|p_r - p_o| vs |d|")
+    assert_close(diff, p.distance * p.normal, atol=atol, what="p_r - p_o = d n")
+
+
+# --------------------------------------------------------------- closed forms
+def ee_cases(c, rng):
+    """(obstacle, exact distance, exact unit normal) with the ee sphere centred at c."""
+    u3 = random_unit(rng, horizontal=True)  # a horizontal direction
+    u = u3[:2]
+    w = random_unit(rng)
+    yaw = rng.uniform(-np.pi, np.pi)
+    box_rot = rot_z(yaw)
+    size = np.array([0.4, 0.6, 0.8])
+    r = EE_RADIUS
+    return {
+        # cylinder side: axis 0.5 m away horizontally, ee at mid-height
+        "cylinder side": (
+            Cylinder(*(c[:2] + 0.5 * u), 0.3, height=1.0, z_min=c[2] - 0.5),
+            0.5 - 0.3 - r,
+            -u3,
+        ),
+        # cylinder top face 0.25 m below the ee, axis 0.1 m off
+        "cylinder top": (
+            Cylinder(*(c[:2] + 0.1 * u), 0.3, height=0.5, z_min=c[2] - 0.75),
+            0.25 - r,
+            np.array([0.0, 0.0, 1.0]),
+        ),
+        # cylinder rim: 0.12 m outside the rim horizontally, 0.09 m above the top
+        "cylinder rim": (
+            Cylinder(*(c[:2] + (0.3 + 0.12) * u), 0.3, height=0.5, z_min=c[2] - 0.59),
+            0.15 - r,
+            unit(np.append(-0.12 * u, 0.09)),
+        ),
+        "cylinder bottom rim": (
+            Cylinder(*(c[:2] - (0.3 + 0.09) * u), 0.3, height=1.0, z_min=c[2] + 0.12),
+            0.15 - r,
+            unit(np.append(0.09 * u, -0.12)),
+        ),
+        "sphere": (Sphere(c + 0.5 * w, 0.2), 0.5 - 0.2 - r, -w),
+        "box face": (
+            Box(c - box_rot @ [0.2 + 0.3, 0.0, 0.0], size, yaw),
+            0.3 - r,
+            box_rot @ [1.0, 0.0, 0.0],
+        ),
+        "box edge": (
+            Box(c - box_rot @ [0.2 + 0.09, 0.3 + 0.12, 0.0], size, yaw),
+            0.15 - r,
+            box_rot @ unit([0.09, 0.12, 0.0]),
+        ),
+        "box corner": (
+            Box(c - box_rot @ [0.2 + 0.02, -(0.3 + 0.03), 0.4 + 0.06], size, yaw),
+            0.07 - r,
+            box_rot @ unit([0.02, -0.03, 0.06]),
+        ),
+    }
+
+
+def test_ee_sphere_distances_match_closed_forms(paper_robot, ee_only, rng):
+    """The ee_link sphere (r = 0.04 at ee_position(q)) against cylinder side/top/rim, sphere, box."""
+    for _ in range(5):
+        q = Q_ARM_UP + rng.uniform(-0.3, 0.3, size=6)
+        c = paper_robot.ee_position(q)
+        for name, (obstacle, exact, normal) in ee_cases(c, rng).items():
+            report = Scene([obstacle]).distances(ee_only, q, max_distance=1.0)
+            p = pair_of(report, "ee_link", 0)
+            assert_close(p.distance, exact, atol=1e-9, what=f"{name}: distance")
+            assert_close(obstacle.distance_to_point(c) - EE_RADIUS, exact, atol=1e-12, what=name)
+            assert_close(p.normal, normal, atol=1e-9, what=f"{name}: normal")
+            assert_close(p.point_robot, c - EE_RADIUS * normal, atol=1e-9, what=f"{name}: p_robot")
+            assert_close(
+                obstacle.distance_to_point(p.point_obstacle), 0.0, atol=1e-9, what=f"{name}: p_obs"
+            )
+            check_pair_geometry(p, atol=1e-9)
+            assert not p.in_collision and not report.collision
+
+
+def rectangle_distance(p_xy, centre_xy, phi, half_xy):
+    local = rot_z(phi)[:2, :2].T @ (np.asarray(p_xy) - centre_xy)
+    return float(np.linalg.norm(np.maximum(np.abs(local) - half_xy, 0.0)))
+
+
+def test_platform_box_to_cylinder_side_and_top(paper_robot, platform_only, rng):
+    """The 0.8 x 0.5 x 0.25 platform box (z in [0.05, 0.30]) against cylinders at random headings.
+
+    Box-cylinder has no closed form in FCL: libccd's GJK (tolerance 1e-6, not
+    settable from python-fcl) is exact to ~1e-7 typically, ~2e-4 m at worst
+    (a flat face against the curved side), docs/collision.md.
+    """
+    errors, normal_errors = [], []
+    for _ in range(60):
+        q = paper_robot.random_configuration(rng, platform_box=3.0)
+        pc, phi = q[:2], q[2]
+        # side: a tall cylinder spans the box's height; the distance is the 2-D one
+        centre = pc + rng.uniform(0.9, 1.5) * random_unit(rng, horizontal=True)[:2]
+        radius = rng.uniform(0.1, 0.4)
+        local = rot_z(phi)[:2, :2].T @ (centre - pc)
+        nearest_local = np.clip(local, -PLATFORM_HALF[:2], PLATFORM_HALF[:2])
+        exact = float(np.linalg.norm(local - nearest_local)) - radius
+        exact_normal = np.append(rot_z(phi)[:2, :2] @ unit(nearest_local - local), 0.0)
+        report = Scene([Cylinder(*centre, radius)]).distances(platform_only, q, max_distance=2.0)
+        p = pair_of(report, "base_link", 0)
+        errors.append(p.distance - exact)
+        normal_errors.append(np.linalg.norm(p.normal - exact_normal))
+        check_pair_geometry(p)
+        # top: a cylinder hanging above the platform, its bottom face 0.1 m above the top
+        top = PLATFORM_Z + PLATFORM_HALF[2]
+        hanging = Cylinder(*(pc + 0.1 * random_unit(rng, horizontal=True)[:2]), 0.2, 0.5, top + 0.1)
+        p = pair_of(Scene([hanging]).distances(platform_only, q, 2.0), "base_link", 0)
+        assert_close(p.distance, 0.1, atol=1e-6, what="platform top")
+        assert_close(p.normal, [0.0, 0.0, -1.0], atol=1e-6, what="platform top normal")
+    errors = np.array(errors)
+    assert np.median(np.abs(errors)) < 1e-6, np.median(np.abs(errors))
+    assert np.all(np.abs(errors) < 5e-4), np.abs(errors).max()
+    assert np.all(errors > -1e-9)  # GJK's witness points lie on the shapes: never an underestimate
+    assert max(normal_errors) < 1e-2, max(normal_errors)
+
+
+# ------------------------------------------------------------- penetration
+def test_penetrating_pairs_are_collisions_with_depth(paper_robot, ee_only, rng):
+    """A sphere partly inside an obstacle: distance = sdf(centre) - r <= 0, flag set."""
+    for _ in range(10):
+        q = Q_ARM_UP + rng.uniform(-0.3, 0.3, size=6)
+        c = paper_robot.ee_position(q)
+        u = random_unit(rng, horizontal=True)[:2]
+        depth = rng.uniform(0.005, 0.07)  # up to past the sphere's centre
+        cases = [
+            Cylinder(*(c[:2] + (0.3 + EE_RADIUS - depth) * u), 0.3, height=1.0, z_min=c[2] - 0.5),
+            Sphere(c + (0.2 + EE_RADIUS - depth) * random_unit(rng), 0.2),
+            Box(c - [0.2 + EE_RADIUS - depth, 0.0, 0.0], (0.4, 0.6, 0.8)),
+        ]
+        for obstacle in cases:
+            report = Scene([obstacle]).distances(ee_only, q, max_distance=1.0)
+            p = pair_of(report, "ee_link", 0)
+            exact = obstacle.distance_to_point(c) - EE_RADIUS
+            assert_close(exact, -depth, atol=1e-12)
+            assert p.in_collision and report.collision
+            assert p.distance <= 0.0
+            assert_close(p.distance, exact, atol=1e-6, what=f"{type(obstacle).__name__} depth")
+            assert report.min_distance == p.distance
+            check_pair_geometry(p, atol=1e-6)
+
+
+def test_deep_penetration_is_fast_and_reported(paper_robot, paper_geometry, ee_only):
+    """A body on an obstacle's axis, deep inside: MPR's depth (EPA would take ~0.5 s), d <= 0.
+
+    The robot at the origin inside a cylinder of radius 0.3 around the origin:
+    link_1 (r = 0.04) is coaxial with it, and the ee sphere is put at its centre.
+    """
+    import time
+
+    q = np.array([0.0, 0.0, 0.0, 0.0, 0.3, -1.2])
+    scene = Scene([Cylinder(0.0, 0.0, 0.3)])
+    t0 = time.perf_counter()
+    report = scene.distances(paper_geometry, q, max_distance=1.0)
+    elapsed = time.perf_counter() - t0
+    assert elapsed < 0.1, f"{elapsed:.3f} s: the EPA guard did not engage"
+    link_1 = pair_of(report, "link_1", 0)
+    assert link_1.in_collision and link_1.distance < -scene.exact_depth_limit
+    assert report.collision and report.min_distance <= link_1.distance
+    for p in report.pairs:
+        assert p.in_collision == (p.distance <= 0.0)
+        check_pair_geometry(p, atol=1e-6)
+    assert_close(scene.clearance(paper_geometry, q), report.min_distance, atol=0.0)
+    # the ee sphere at the centre: FCL's sphere-cylinder closed form gives the exact depth
+    ee_only.set_body_placement("ee_link", translated(np.eye(3), [0.0, 0.0, 1.0]))
+    p = pair_of(scene.distances(ee_only, None, 1.0), "ee_link", 0)
+    assert_close(p.distance, -(0.3 + EE_RADIUS), atol=1e-12, what="sphere at the axis")
+    assert_close(np.linalg.norm(p.normal), 1.0, atol=1e-12)
+
+
+def test_exact_and_contact_depths_agree_for_shallow_overlaps(paper_robot, paper_geometry, rng):
+    """exact_depth_limit = 0 (MPR only) and inf (EPA only) on shallow sphere and face contacts."""
+    q = np.array([0.0, 0.0, 0.0, 0.0, 0.3, -1.2])
+    for depth in rng.uniform(0.005, 0.04, size=5):
+        obstacles = [Cylinder(0.4 + 0.2 - depth, rng.uniform(-0.1, 0.1), 0.2)]  # the front face
+        epa = Scene(obstacles, exact_depth_limit=math.inf).distances(paper_geometry, q, 1.0)
+        mpr = Scene(obstacles, exact_depth_limit=0.0).distances(paper_geometry, q, 1.0)
+        for exact in (pair_of(epa, "base_link", 0), pair_of(mpr, "base_link", 0)):
+            assert exact.in_collision
+            assert_close(exact.distance, -depth, atol=1e-6, what="platform face depth")
+            assert_close(exact.normal, [-1.0, 0.0, 0.0], atol=1e-5)
+            check_pair_geometry(exact)
+
+
+def test_platform_in_collision_is_reported(paper_robot, paper_geometry):
+    """The platform's front face (x = +0.4 m) 0.1 m inside a cylinder: collision, d = -0.1."""
+    q = np.array([1.0, 2.0, 0.0, 0.0, 0.3, -1.2])
+    scene = Scene([Cylinder(1.0 + 0.5, 2.0, 0.2), Cylinder(-3.0, 2.0, 0.3)])
+    report = scene.distances(paper_geometry, q, max_distance=1.0)
+    assert report.collision
+    p = pair_of(report, "base_link", 0)
+    assert p.in_collision
+    assert_close(p.distance, -0.1, atol=1e-6, what="platform penetration")
+    assert_close(p.normal, [-1.0, 0.0, 0.0], atol=1e-6)
+    assert report.min_distance <= p.distance <= 0.0
+    assert report.nearest_obstacle == 0
+    clearance = scene.clearance(paper_geometry, q)
+    assert clearance <= 0.0
+    assert_close(clearance, report.min_distance, atol=1e-12)
+
+
+def test_collision_flag_agrees_with_fcl_collide(paper_robot, paper_geometry, rng):
+    """On random poses in a dense field, in_collision <=> fcl.collide, and never d > 0 when colliding."""
+    scene = random_scene(rng, 60, half_width=2.0)
+    request = fcl.CollisionRequest()
+    n_collisions = 0
+    for _ in range(40):
+        q = paper_robot.random_configuration(rng, platform_box=1.5)
+        report = scene.distances(paper_geometry, q, max_distance=0.5)
+        seen = {(p.body_index, p.obstacle_index): p for p in report.pairs}
+        for element in paper_geometry.elements:
+            for k, obj in enumerate(scene.collision_objects):
+                colliding = fcl.collide(element.object, obj, request, fcl.CollisionResult()) > 0
+                if colliding:
+                    n_collisions += 1
+                    p = seen[element.body_index, k]
+                    assert p.in_collision and p.distance <= 0.0
+        for p in report.pairs:
+            if p.in_collision:
+                body = [e for e in paper_geometry.elements if e.body_index == p.body_index]
+                obj = scene.collision_objects[p.obstacle_index]
+                assert any(fcl.collide(e.object, obj, request, fcl.CollisionResult()) for e in body)
+        assert report.collision == any(p.in_collision for p in report.pairs)
+    assert n_collisions > 10  # the test saw collisions
+
+
+# ------------------------------------------------------ gradient of distance
+def translated(rotation, position):
+    T = np.eye(4)
+    T[:3, :3] = rotation
+    T[:3, 3] = position
+    return T
+
+
+def fd_normal(scene, geometry, body, k, pose, h):
+    grad = np.empty(3)
+    for i in range(3):
+        d = []
+        for s in (+1.0, -1.0):
+            T = pose.copy()
+            T[i, 3] += s * h
+            geometry.set_body_placement(body, T)
+            d.append(pair_of(scene.distances(geometry, None, np.inf), body, k).distance)
+        grad[i] = (d[0] - d[1]) / (2 * h)
+    geometry.set_body_placement(body, pose)
+    return grad
+
+
+@pytest.mark.parametrize(
+    ("body", "h", "atol"),
+    # the ee sphere has FCL's closed forms; the box and the cylinder go through
+    # GJK, whose ~1e-6 m noise needs a larger step and whose normals are good
+    # to ~5e-3 (docs/collision.md)
+    [("ee_link", 1e-4, 1e-7), ("base_link", 1e-2, 1e-2), ("link_2", 1e-2, 1e-2)],
+)
+def test_normal_is_gradient_of_distance(paper_robot, paper_geometry, rng, body, h, atol):
+    """n = d(distance)/d(translation of the body), by central differences."""
+    # compact obstacles centred at z = 1 m; bodies 1.4-1.8 m away never touch them
+    scene = Scene(
+        [
+            Cylinder(0.0, 0.0, 0.3, height=0.6, z_min=0.7),
+            Sphere((0.0, 0.0, 1.0), 0.25),
+            Box((0.0, 0.0, 1.0), (0.5, 0.3, 0.6), yaw=0.4),
+        ]
+    )
+    geometry = paper_geometry
+    for k, obstacle in enumerate(scene.obstacles):
+        for _ in range(4):
+            rotation = rot_z(rng.uniform(-np.pi, np.pi)) @ _rot_y(rng.uniform(-1.0, 1.0))
+            direction = random_unit(rng)
+            centre = obstacle.translation + rng.uniform(1.4, 1.8) * direction
+            pose = translated(rotation, centre)
+            geometry.set_body_placement(body, pose)
+            p = pair_of(scene.distances(geometry, None, np.inf), body, k)
+            assert p.distance > 0.0
+            grad = fd_normal(scene, geometry, body, k, pose, h=h)
+            assert_close(grad, p.normal, atol=atol, what=f"{body} vs obstacle {k}: grad d")
+    geometry.update(paper_robot.neutral_configuration())
+
+
+def _rot_y(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def test_normal_is_gradient_in_penetration(ee_only, rng):
+    """Inside an obstacle the signed distance's gradient is the normal too (pushes the body out)."""
+    paper_geometry = ee_only
+    scene = Scene([Cylinder(0.0, 0.0, 0.3), Sphere((0.0, 0.0, 1.0), 0.25)])
+    for k, obstacle in enumerate(scene.obstacles):
+        for _ in range(3):
+            direction = random_unit(rng, horizontal=(k == 0))
+            reach = (0.3 if k == 0 else 0.25) + EE_RADIUS - 0.03
+            centre = obstacle.translation + reach * direction
+            pose = translated(np.eye(3), centre)
+            paper_geometry.set_body_placement("ee_link", pose)
+            p = pair_of(scene.distances(paper_geometry, None, np.inf), "ee_link", k)
+            assert p.in_collision and p.distance < 0.0
+            # EPA's depth is good to ~1e-6, its witness points to ~2e-3
+            grad = fd_normal(scene, paper_geometry, "ee_link", k, pose, h=1e-2)
+            assert_close(grad, p.normal, atol=5e-3, what="grad of signed distance")
+            assert_close(p.normal, direction, atol=5e-3, what="normal points out")
+
+
+# ------------------------------------------------------------- broad phase
+def random_scene(rng, n, half_width):
+    obstacles = []
+    for _ in range(n):
+        x, y = rng.uniform(-half_width, half_width, size=2)
+        kind = rng.integers(3)
+        if kind == 0:
+            obstacles.append(Cylinder(x, y, rng.uniform(0.1, 0.4), height=rng.uniform(0.2, 2.0)))
+        elif kind == 1:
+            obstacles.append(Sphere((x, y, rng.uniform(0.0, 1.5)), rng.uniform(0.05, 0.3)))
+        else:
+            size = rng.uniform(0.1, 0.6, size=3)
+            obstacles.append(Box((x, y, size[2] / 2), size, yaw=rng.uniform(-np.pi, np.pi)))
+    return Scene(obstacles)
+
+
+@pytest.mark.parametrize(("n", "max_distance"), [(5, 1.0), (40, 0.3), (40, 1.0), (150, 0.6)])
+def test_broad_phase_returns_exactly_the_pairs_within_max_distance(
+    paper_robot, paper_geometry, rng, n, max_distance
+):
+    """Same pairs, same numbers as the brute force over every element-obstacle pair."""
+    scene = random_scene(rng, n, half_width=0.5 * math.sqrt(n) + 1.0)
+    total = 0
+    for _ in range(10):
+        q = paper_robot.random_configuration(rng, platform_box=0.5 * math.sqrt(n))
+        fast = scene.distances(paper_geometry, q, max_distance)
+        slow = scene.distances(paper_geometry, q, max_distance, broad_phase=False)
+        every = scene.distances(paper_geometry, q, np.inf, broad_phase=False)
+        keys = [(p.body_index, p.obstacle_index) for p in fast.pairs]
+        assert keys == [(p.body_index, p.obstacle_index) for p in slow.pairs]
+        assert keys == [
+            (p.body_index, p.obstacle_index) for p in every.pairs if p.distance < max_distance
+        ]
+        assert np.array_equal(fast.distance_matrix(n), slow.distance_matrix(n))
+        assert fast.min_distance == slow.min_distance
+        assert fast.nearest_body == slow.nearest_body
+        assert slow.narrow_phase_calls == len(paper_geometry.elements) * n
+        total += len(keys)
+    assert total > 0
+
+
+def test_broad_phase_work_grows_sublinearly(paper_robot, paper_geometry, rng):
+    """At constant obstacle density, narrow-phase calls stay flat while N grows 64x."""
+    q = np.array([0.0, 0.0, 0.3, 0.5, 0.3, -1.2])
+    calls = {}
+    for n in (16, 1024):
+        half = 0.5 * math.sqrt(n / 0.25)  # 0.25 obstacles per m^2
+        obstacles = []
+        while len(obstacles) < n:
+            x, y = rng.uniform(-half, half, size=2)
+            if math.hypot(x, y) > 1.5:  # keep the robot's own spot free
+                obstacles.append(Cylinder(x, y, 0.3))
+        report = Scene(obstacles).distances(paper_geometry, q, max_distance=1.0)
+        calls[n] = report.narrow_phase_calls
+    brute_1024 = len(paper_geometry.elements) * 1024
+    assert calls[1024] <= 4 * max(calls[16], 4), calls
+    assert calls[1024] < 0.01 * brute_1024, calls
+
+
+# ----------------------------------------------------------------- clearance
+def test_clearance_matches_report_and_batch(paper_robot, paper_geometry, rng):
+    scene = random_scene(rng, 30, half_width=4.0)
+    Q = np.array([paper_robot.random_configuration(rng, platform_box=3.0) for _ in range(25)])
+    batch = scene.clearances(paper_geometry, Q)
+    capped = scene.clearances(paper_geometry, Q, max_distance=0.2)
+    assert batch.shape == (25,)
+    for q, c, c_capped in zip(Q, batch, capped, strict=True):
+        every = scene.distances(paper_geometry, q, np.inf)
+        assert_close(c, every.min_distance, atol=1e-12, what="clearance vs report")
+        assert_close(c, scene.clearance(paper_geometry, q), atol=0.0)
+        assert_close(c_capped, min(every.min_distance, 0.2), atol=1e-12, what="capped")
+        assert (c <= 0.0) == every.collision
+    assert (batch <= 0).any() and (batch > 0).any()  # both regimes exercised
+    assert_close(scene.clearances(paper_geometry, Q), batch, atol=0.0, what="deterministic")
+
+
+def test_empty_scene_and_far_obstacles(paper_robot, paper_geometry):
+    q = paper_robot.neutral_configuration()
+    empty = Scene([])
+    report = empty.distances(paper_geometry, q, 1.0)
+    assert report.pairs == () and report.min_distance == math.inf and not report.collision
+    assert report.nearest_body is None and report.nearest_obstacle is None
+    assert empty.clearance(paper_geometry, q) == math.inf
+    far = Scene([Cylinder(50.0, 0.0, 0.5)])
+    assert far.distances(paper_geometry, q, 1.0).pairs == ()
+    # the arm stretched along +x: the ee sphere reaches x = 1.0 + 0.04
+    assert_close(far.clearance(paper_geometry, q), 50.0 - 0.5 - 1.04, atol=1e-9)
+    assert far.clearance(paper_geometry, q, max_distance=1.0) == 1.0
+
+
+def test_report_fields(paper_robot, paper_geometry):
+    q = np.array([0.0, 0.0, 0.0, 0.0, 0.3, -1.2])
+    scene = Scene([Cylinder(1.2, 0.0, 0.3), Sphere((-1.0, 0.0, 0.5), 0.2)])
+    report = scene.distances(paper_geometry, q, 1.0)
+    assert report.body_names == paper_geometry.body_names
+    assert len(report.body_nearest) == len(report.body_names)
+    for body, nearest in zip(report.body_names, report.body_nearest, strict=True):
+        pairs = report.for_body(body)
+        if pairs:
+            assert nearest == min(pairs, key=lambda p: p.distance)
+        else:
+            assert nearest is None
+    assert report.nearest == min(report.pairs, key=lambda p: p.distance)
+    assert report.min_distance == report.nearest.distance
+    assert_close(report.q, q, atol=0.0)
+    p = report.pairs[0]
+    for a in (p.point_robot, p.point_obstacle, p.normal, report.q):
+        with pytest.raises(ValueError):
+            a[0] = 1.0
+    pairs = [(p.body_index, p.obstacle_index) for p in report.pairs]
+    assert pairs == sorted(pairs)

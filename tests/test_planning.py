@@ -1,0 +1,256 @@
+"""The potential field (Eqs. 12-14) and the path generator (Eqs. 15-20)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from helpers import assert_close, fd_derivative
+
+from wmm.collision import Box, Cylinder, RobotGeometry, Scene, Sphere
+from wmm.errors import PlanningError
+from wmm.params import PlannerParams, PotentialParams
+from wmm.planning import (
+    PathGenerator,
+    PotentialField,
+    attractive,
+    attractive_eq13,
+    repulsive,
+    run_kinematic,
+)
+
+TABLE_III = [
+    Cylinder(5.5, -1.0, 2.0),
+    Cylinder(-3.0, 7.0, 3.0),
+    Cylinder(5.5, 10.0, 2.0),
+    Cylinder(16.0, 10.0, 3.0),
+]
+
+
+# ------------------------------------------------------------------ potentials
+def test_attractive_gradients_match_fd(rng):
+    for m in (1.5, 2.0, 3.0):
+        for _ in range(20):
+            q, tar = rng.normal(size=3), rng.normal(size=3)
+            g = attractive(q, tar, 0.7, m).grad
+            fd = np.array(
+                [
+                    fd_derivative(
+                        lambda e, i=i: attractive(q + e * np.eye(3)[i], tar, 0.7, m).value
+                    )
+                    for i in range(3)
+                ]
+            )
+            assert_close(g, fd, atol=1e-8)
+
+
+def test_eq13_temporary_term_only_within_D():
+    q, tar, ga = np.zeros(2), np.array([10.0, 0.0]), np.array([0.0, 1.5])
+    near = attractive_eq13(q, tar, 0.5, 2.0, ga, 10.0, 2.0, D=2.0)
+    far = attractive_eq13(q, tar, 0.5, 2.0, ga, 10.0, 2.0, D=1.0)
+    assert near.value == pytest.approx(0.25 * 100 + 5.0 * 1.5**2)
+    assert far.value == pytest.approx(0.25 * 100)
+    assert_close(near.grad, [-5.0, -15.0], atol=1e-12)
+
+
+def test_repulsive_matches_fd_and_is_zero_beyond_rho0():
+    eta, rho0 = 0.8, 1.0
+    for n in (0.0, 2.0):
+        for rho in (0.2, 0.5, 0.9):
+            for rt in (0.5, 3.0):
+                t = repulsive(rho, rt, eta, rho0, n)
+                assert t.d_rho == pytest.approx(
+                    fd_derivative(lambda e: repulsive(rho + e, rt, eta, rho0, n).value, h=1e-5),
+                    rel=1e-7,
+                )
+                assert t.d_rho_rt == pytest.approx(
+                    fd_derivative(lambda e: repulsive(rho, rt + e, eta, rho0, n).value, h=1e-5),
+                    rel=1e-7,
+                    abs=1e-12,
+                )
+    assert repulsive(1.0001, 2.0, eta, rho0, 2.0) == (0.0, 0.0, 0.0)
+    # Eq. (14) corrected: the potential acts for 0 < rho <= rho_0 (ERRATA item 1).
+    assert repulsive(0.99, 2.0, eta, rho0, 2.0).value > 0.0
+    # Ge & Cui: the factor rho_RT^n vanishes at the target.
+    assert repulsive(0.3, 0.0, eta, rho0, 2.0).value == 0.0
+    assert repulsive(0.3, 0.0, eta, rho0, 0.0).value > 0.0
+
+
+# ----------------------------------------------------------------------- field
+@pytest.fixture(scope="module")
+def near_obstacles(paper_robot):
+    """The paper's robot next to a cylinder, a box and a column, all within rho_0."""
+    obstacles = [
+        Cylinder(0.9, 0.9, 0.3),
+        Box((0.0, -0.85, 0.5), (2.0, 0.3, 1.0)),
+        Cylinder(-1.0, 0.2, 0.3),
+    ]
+    return PotentialField(paper_robot, Scene(obstacles), RobotGeometry(paper_robot))
+
+
+def _fd_gradient(field, q, goal, ga_offset, X_plan, h):
+    return np.array(
+        [
+            fd_derivative(
+                lambda e, i=i: field.potential(q, goal, ga_offset, X_plan + e * np.eye(5)[i]), h=h
+            )
+            for i in range(5)
+        ]
+    )
+
+
+Q_NEAR = np.array([0.0, 0.0, 0.4, 0.1, 0.3, -1.2])
+GOAL_NEAR = np.array([3.0, 2.0, 0.8, 2.5, 1.6])
+
+
+@pytest.mark.parametrize("repulsion", ["ge_cui", "classic"])
+def test_field_gradient_matches_fd_exact_distances(paper_robot, rng, repulsion):
+    """With sphere obstacles every pair has FCL's closed-form distance (sphere-box,
+    sphere-cylinder, sphere-sphere): the task gradient of Eq. (12) equals finite differences of
+    the distances of the bodies translated with their points, to 1e-6 relative."""
+    spheres = [
+        Sphere((1.2, 0.8, 0.4), 0.25),
+        Sphere((0.0, -1.0, 0.3), 0.25),
+        Sphere((-1.0, 0.1, 0.6), 0.25),
+    ]
+    field = PotentialField(
+        paper_robot,
+        Scene(spheres),
+        RobotGeometry(paper_robot),
+        PotentialParams(repulsion=repulsion),
+    )
+    X0 = paper_robot.task_position(Q_NEAR)
+    ga_offset = np.array([-0.5, -0.4])
+    pairs = 0
+    for _ in range(8):
+        X_plan = X0 + 0.05 * rng.normal(size=5)
+        ev = field.evaluate(Q_NEAR, GOAL_NEAR, ga_offset, X_plan)
+        assert ev.ga_active
+        pairs += len(ev.distances.pairs)
+        fd = _fd_gradient(field, Q_NEAR, GOAL_NEAR, ga_offset, X_plan, h=1e-4)
+        assert_close(ev.grad, fd, atol=1e-6 * np.abs(fd).max(), what=f"grad U ({repulsion})")
+    assert pairs > 40
+
+
+def test_field_gradient_with_gjk_pairs(paper_robot, near_obstacles, rng):
+    """Cylinders and boxes go through GJK, whose nearest points between curved or flat faces
+    (hence the normals) are accurate to ~1e-2 where the distance is accurate to 1e-6 m: the
+    gradient then matches finite differences to 0.5 % of its largest component."""
+    X0 = paper_robot.task_position(Q_NEAR)
+    ga_offset = np.array([-0.5, -0.4])
+    for _ in range(8):
+        X_plan = X0 + 0.05 * rng.normal(size=5)
+        ev = near_obstacles.evaluate(Q_NEAR, GOAL_NEAR, ga_offset, X_plan)
+        assert ev.distances.pairs
+        fd = _fd_gradient(near_obstacles, Q_NEAR, GOAL_NEAR, ga_offset, X_plan, h=1e-3)
+        assert_close(ev.grad, fd, atol=5e-3 * np.abs(fd).max(), what="grad U (GJK pairs)")
+
+
+def test_attachment_weights(paper_robot, near_obstacles):
+    q = np.array([0.0, 0.0, 0.0, 0.0, 0.3, -1.2])
+    w = dict(
+        zip(near_obstacles.geometry.body_names, near_obstacles.attachment_weights(q), strict=True)
+    )
+    assert w["base_link"] == 0.0 and w["wheel_left_link"] == 0.0
+    assert w["ee_link"] == pytest.approx(1.0)
+    assert 0.2 < w["link_2"] < 0.8 and w["link_1"] < 0.05
+
+
+def test_bad_goal(near_obstacles, paper_robot):
+    with pytest.raises(PlanningError, match="goal must be 5 finite numbers"):
+        near_obstacles.evaluate(paper_robot.neutral_configuration(), np.zeros(3))
+
+
+# -------------------------------------------------------------------- planner
+def _planner(robot, obstacles, goal, X_start, phi, ga_offset, potential=None, params=None):
+    field = PotentialField(
+        robot, Scene(obstacles), RobotGeometry(robot), potential or PotentialParams()
+    )
+    return PathGenerator(field, goal, X_start, phi, params or PlannerParams(), ga_offset=ga_offset)
+
+
+Q_START = np.array([-2.2, -4.5, 0.0, 0.0, -np.arcsin(0.1), -np.pi + 2 * np.arcsin(0.1)])
+
+
+@pytest.fixture(scope="module")
+def paper_plan(paper_robot):
+    """The paper's scenario, planned kinematically, with the GA's placements given as offsets
+    (the GA itself is tested in test_redundancy.py and with the planner in test_scenario)."""
+    goal = np.array(
+        [6.5, 14.0, 0.7, 6.108, 13.949]
+    )  # platform target: the GA's placement at the target
+    planner = _planner(
+        paper_robot,
+        TABLE_III,
+        goal,
+        np.array([-2.0, -4.0, 0.5, -2.0, -4.0]),
+        np.pi / 2,
+        np.array([-0.1, -0.36]),
+    )
+    return planner, run_kinematic(planner, Q_START, duration=100.0, dt=0.01)
+
+
+def test_paper_scenario_is_planned_around_the_obstacles(paper_robot, paper_plan):
+    planner, run = paper_plan
+    assert run.goal_reached, run.reason
+    assert np.linalg.norm(run.X[-1, :3] - [6.5, 14.0, 0.7]) < 0.02
+    assert run.t[-1] < 100.0
+    scene, geom = planner.field.scene, planner.field.geometry
+    clearance = scene.clearances(geom, run.q[::10])
+    assert clearance.min() > 0.5, clearance.min()
+    # The path goes around obstacle 3, which the straight line from start to target crosses.
+    d3 = np.linalg.norm(run.X[:, 3:] - [5.5, 10.0], axis=1)
+    assert d3.min() > 2.0
+    # The heading follows Eq. (5) from the planned platform velocity.
+    assert np.isfinite(planner.heading)
+
+
+def test_gnron_ge_cui_reaches_classic_does_not(paper_robot):
+    """A target 0.4 m from an obstacle: reachable with Eq. (14)'s rho_RT^n, not with n = 0."""
+    obstacles = [Cylinder(4.0, 0.75, 0.3)]
+    goal = np.array([4.0, 0.0, 0.6, 3.4, 0.0])
+    q0 = np.array([0.0, 0.0, 0.0, 0.0, 0.3, -1.2])
+    X0 = paper_robot.task_position(q0)
+    runs = {}
+    for repulsion in ("ge_cui", "classic"):
+        planner = _planner(
+            paper_robot,
+            obstacles,
+            goal,
+            X0,
+            0.0,
+            goal[3:] - goal[:2],
+            PotentialParams(repulsion=repulsion),
+        )
+        runs[repulsion] = run_kinematic(planner, q0, duration=60.0, dt=0.01)
+    assert runs["ge_cui"].goal_reached, runs["ge_cui"].reason
+    classic = runs["classic"]
+    assert not classic.goal_reached
+    assert np.linalg.norm(classic.X[-1, :3] - goal[:3]) > 0.05
+    assert "planner stalled" in classic.reason
+
+
+def test_u_shaped_obstacle_ends_in_a_stall_report(paper_robot):
+    """A U open towards the robot, the target behind its base: a local minimum, reported."""
+    u_shape = [
+        Box((3.0, 0.0, 1.0), (0.3, 4.0, 2.0)),  # base, between the robot and the target
+        Box((1.5, 1.85, 1.0), (3.0, 0.3, 2.0)),  # arms, towards the robot
+        Box((1.5, -1.85, 1.0), (3.0, 0.3, 2.0)),
+    ]
+    q0 = np.array([0.0, 0.0, 0.0, 0.0, 0.3, -1.2])
+    X0 = paper_robot.task_position(q0)
+    goal = np.array([6.0, 0.0, 0.6, 5.4, 0.0])
+    planner = _planner(paper_robot, u_shape, goal, X0, 0.0, goal[3:] - goal[:2])
+    run = run_kinematic(planner, q0, duration=60.0, dt=0.01)
+    assert run.status == "stopped" and not run.goal_reached
+    assert (
+        "planner stalled" in run.reason
+        and "attractive force" in run.reason
+        and "repulsive force" in run.reason
+    )
+    report = planner.stall
+    assert report is not None and report.kind in ("local minimum", "no progress")
+    assert report.t < 60.0 and report.distance_to_goal > 2.0
+    assert report.nearest_obstacle == 0  # the base of the U
+    assert np.linalg.norm(report.attractive_force) > 0.1
+    # Stopped short of the U's base, outside the obstacles.
+    assert run.X[-1, 0] < 3.0 and run.clearance.min() > 0.0

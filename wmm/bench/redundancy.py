@@ -1,0 +1,86 @@
+"""Benchmarks of the genetic algorithm: one call cold and warm-started, evaluations per second.
+
+Cold: a fresh search from the paper's singular start for the end-effector
+position of the desired start (what the planner does at t = 0). Warm: the same
+search for a target 5 cm away, seeded with the cold result (what the planner
+does when it runs the GA again during the motion). TIAGo: the same from its
+mid-range posture. Obstacles: the paper's four cylinders (the clearance
+constraint is evaluated by FCL for every candidate).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..collision import Cylinder, RobotGeometry, Scene
+from ..model import Robot
+from ..params import GAParams
+from ..redundancy import RedundancyResolver
+from .timing import BenchResult
+
+__all__ = ["bench_redundancy"]
+
+TABLE_III = [
+    Cylinder(5.5, -1.0, 2.0),
+    Cylinder(-3.0, 7.0, 3.0),
+    Cylinder(5.5, 10.0, 2.0),
+    Cylinder(16.0, 10.0, 3.0),
+]
+
+
+def _case(robot: Robot):
+    if robot.n_arm == 3:
+        q = np.array([-2.2, -4.5, 0.0, 0.0, -np.arcsin(0.1), -np.pi + 2 * np.arcsin(0.1)])
+        return q, np.array([-2.0, -4.0, 0.5]), GAParams()
+    q = robot.neutral_configuration()
+    q[:2] = [-2.0, -4.0]
+    q[3:] = 0.5 * (robot.arm_lower + robot.arm_upper)
+    target = robot.ee_position(q) + np.array([0.4, 0.3, 0.2])
+    return q, target, GAParams(manipulability_threshold=0.1)
+
+
+def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
+    """GA call cold and warm, and evaluations per second."""
+    scene = Scene(TABLE_III)
+    geometry = RobotGeometry(robot)
+    q, target, params = _case(robot)
+    repeats = 1 if quick else 5
+    cold_t, warm_t, evals, wall = [], [], 0, 0.0
+    for k in range(repeats):
+        resolver = RedundancyResolver(
+            robot,
+            GAParams(**{**params.__dict__, "seed": k}),
+            clearance=lambda Q: scene.clearances(geometry, Q),
+        )
+        t0 = time.perf_counter()
+        cold = resolver.solve(q, target)
+        cold_t.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        warm = resolver.solve(q, target + np.array([0.05, 0.0, 0.0]), previous=cold)
+        warm_t.append(time.perf_counter() - t0)
+        evals += cold.evaluations + warm.evaluations
+        wall += cold.wall_time + warm.wall_time
+    note = f"pop {params.pop_size}; median of {repeats} seeds; cold {cold.generations} gen, warm {warm.generations} gen"
+    return [
+        BenchResult(
+            "ga", robot.name, "GA call, cold", float(np.median(cold_t)) * 1e3, "ms", note=note
+        ),
+        BenchResult(
+            "ga",
+            robot.name,
+            "GA call, warm-started",
+            float(np.median(warm_t)) * 1e3,
+            "ms",
+            note="aim: <= 50 ms on the paper's robot",
+        ),
+        BenchResult(
+            "ga",
+            robot.name,
+            "GA evaluations per second",
+            evals / wall,
+            "1/s",
+            note="incl. repair, FCL clearance and pymoo",
+        ),
+    ]

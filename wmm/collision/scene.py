@@ -1,0 +1,402 @@
+r"""Distance queries between a robot and static obstacles, pruned by FCL's broad phase.
+
+:class:`Scene` holds the obstacles in one ``fcl.DynamicAABBTreeCollisionManager``
+built once; :class:`~wmm.collision.RobotGeometry` keeps the robot's elements
+in a second one, refitted at each ``update(q)``. A query walks the two trees
+against each other with python-fcl's *distance* traversal (one call into FCL
+per query): the callback computes the narrow-phase distance of each leaf pair
+FCL reaches, records it when it is below ``max_distance`` (the influence
+distance rho_0 of the repulsive potential, Eq. (14)) and hands
+``max_distance`` back as the traversal's current bound, so FCL skips every
+pair of subtrees whose AABBs are farther apart than rho_0. The narrow phase
+runs only on obstacles near the robot, and the cost grows like the tree depth,
+``O(log N)``, not like the number of obstacles N (docs/collision.md has the
+measured numbers). :meth:`Scene.clearance` does the same with the running
+minimum as the bound (a nearest-neighbour search) and FCL's compiled default
+callback.
+
+Narrow phase, per pair (what python-fcl 0.7 does is checked in
+``tests/test_collision_fcl.py``; docs/collision.md has the measurements):
+
+1. ``fcl.distance`` **without** signed distance. For sphere-sphere,
+   sphere-box and sphere-cylinder FCL then uses its closed forms (exact to
+   round-off); other pairs use libccd's GJK (tolerance 1e-6; errors median
+   3e-7 m, worst seen 2e-4 m). For overlapping shapes this returns ``-1``
+   (not a depth) and zero nearest points. (Asking for signed distance here
+   would route the sphere pairs through GJK too, FCL issue #294, and cost
+   them their exactness.)
+2. Only for overlaps: ``fcl.collide`` for the contact depth (MPR, bounded
+   cost) and, when that is at most ``exact_depth_limit``, ``fcl.distance``
+   **with** signed distance (EPA: the minimum depth to ~1e-6 m and the two
+   deepest points). See :meth:`Scene._penetration`.
+
+A penetrating pair is reported with ``distance = -depth <= 0`` and
+``in_collision``; see :mod:`wmm.collision.results` for the fields.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+import fcl
+import numpy as np
+
+from ..errors import ConfigurationError, PlanningError
+from .obstacles import Obstacle
+from .results import DistanceReport, PairDistance
+from .robot_geometry import RobotGeometry
+
+__all__ = ["DEFAULT_EXACT_DEPTH_LIMIT", "DEGENERATE_SEPARATION", "Scene"]
+
+#: Separation [m] of the two nearest points below which their difference gives
+#: no direction; the normal then comes from FCL's contact normal (or the
+#: centres) instead.
+DEGENERATE_SEPARATION = 1e-9
+#: Default :attr:`Scene.exact_depth_limit` [m]: deeper than the largest
+#: penetration a grazing contact produces (a few cm), shallower than the
+#: configurations where EPA's cost explodes (a body deep inside an obstacle).
+DEFAULT_EXACT_DEPTH_LIMIT = 0.05
+#: Bound [m] of the second, collision-only pass of :meth:`Scene.clearance`.
+_CONTACT_BOUND = 1e-9
+
+
+def _check_max_distance(max_distance: float) -> float:
+    value = float(max_distance)
+    if not value > 0.0:  # also rejects NaN; inf is allowed (no pruning)
+        raise PlanningError(
+            f"max_distance must be > 0 [m] (inf for no bound), got {max_distance!r}"
+        )
+    return value
+
+
+class _Collector:
+    """Traversal callback: narrow phase on each leaf pair FCL reaches, record pairs below the bound."""
+
+    def __init__(self, request: fcl.DistanceRequest, bound: float) -> None:
+        self.request = request
+        self.bound = bound
+        #: ``(id(geometry 1), id(geometry 2), distance, result)`` below the bound.
+        self.hits: list[tuple[int, int, float, fcl.DistanceResult]] = []
+        self.calls = 0
+
+    def callback(self, o1: fcl.CollisionObject, o2: fcl.CollisionObject, _data) -> tuple:
+        # FCL passes (leaf of the scene's tree, leaf of the robot's tree), as
+        # its default callback (used by Scene.clearance) does; keeping that
+        # order everywhere makes GJK, which is not symmetric to ~1e-6, give
+        # the same numbers in every query. The callback gets fresh wrappers:
+        # the geometries in the result say who is who.
+        self.calls += 1
+        result = fcl.DistanceResult()
+        d = fcl.distance(o1, o2, self.request, result)
+        if d < self.bound:
+            self.hits.append((id(result.o1), id(result.o2), d, result))
+        return False, self.bound
+
+
+def _contact_normal(
+    robot_object: fcl.CollisionObject, obstacle_object: fcl.CollisionObject
+) -> np.ndarray:
+    """Normal from the obstacle to the robot where the nearest points coincide (touching).
+
+    FCL's contact normal (which points from o1, the robot, to o2); failing
+    that, the direction between the two objects' origins; failing that, +z.
+    """
+    request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=True)
+    result = fcl.CollisionResult()
+    if fcl.collide(robot_object, obstacle_object, request, result) and result.contacts:
+        n = -np.asarray(result.contacts[0].normal, dtype=float)
+        if np.linalg.norm(n) > 0.5:
+            return n / np.linalg.norm(n)
+    centres = robot_object.getTranslation() - obstacle_object.getTranslation()
+    length = float(np.linalg.norm(centres))
+    return centres / length if length > DEGENERATE_SEPARATION else np.array([0.0, 0.0, 1.0])
+
+
+class Scene:
+    """Static obstacles in an FCL broad-phase tree, and the distance queries against them.
+
+    Args:
+        obstacles: :class:`~wmm.collision.Obstacle` s (``Cylinder``, ``Sphere``,
+            ``Box``, ``Mesh``); their order gives ``obstacle_index``.
+        exact_depth_limit: [m] penetrations up to this depth are measured
+            exactly (EPA, the minimum translation depth); deeper ones get FCL's
+            contact depth (MPR), which is bounded in cost but may overestimate.
+            ``inf`` always uses EPA, 0 never.
+
+    Raises:
+        PlanningError: an entry is not an obstacle, or the limit is negative.
+    """
+
+    def __init__(
+        self, obstacles: Iterable[Obstacle], *, exact_depth_limit: float = DEFAULT_EXACT_DEPTH_LIMIT
+    ) -> None:
+        limit = float(exact_depth_limit)
+        if not limit >= 0.0:
+            raise PlanningError(
+                f"exact_depth_limit must be >= 0 [m] (inf: always EPA), got {exact_depth_limit!r}"
+            )
+        #: Penetration depth [m] up to which the exact (EPA) depth is computed.
+        self.exact_depth_limit = limit
+        obstacles = tuple(obstacles)
+        for i, obstacle in enumerate(obstacles):
+            if not isinstance(obstacle, Obstacle):
+                raise PlanningError(
+                    f"obstacles[{i}] must be a Cylinder, Sphere, Box or Mesh, got "
+                    f"{type(obstacle).__name__}"
+                )
+        self.obstacles: tuple[Obstacle, ...] = obstacles
+        self._geometries = tuple(o.fcl_geometry() for o in obstacles)
+        self._objects = tuple(
+            fcl.CollisionObject(g, o.fcl_transform())
+            for g, o in zip(self._geometries, obstacles, strict=True)
+        )
+        self._index_of = {id(g): k for k, g in enumerate(self._geometries)}
+        self._manager = fcl.DynamicAABBTreeCollisionManager()
+        self._manager.registerObjects(list(self._objects))
+        self._manager.setup()
+        self._request_unsigned = fcl.DistanceRequest(enable_nearest_points=True)
+        self._request_contact = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
+        self._request_signed = fcl.DistanceRequest(
+            enable_nearest_points=True, enable_signed_distance=True
+        )
+
+    def __len__(self) -> int:
+        return len(self.obstacles)
+
+    def __repr__(self) -> str:
+        return f"Scene({len(self.obstacles)} obstacles)"
+
+    @property
+    def collision_objects(self) -> tuple[fcl.CollisionObject, ...]:
+        """The obstacles' FCL objects, in :attr:`obstacles` order."""
+        return self._objects
+
+    # ------------------------------------------------------------- full query
+    def distances(
+        self,
+        geometry: RobotGeometry,
+        q: np.ndarray | None,
+        max_distance: float,
+        *,
+        broad_phase: bool = True,
+    ) -> DistanceReport:
+        """Every body-obstacle pair closer than ``max_distance`` at ``q``.
+
+        Args:
+            geometry: the robot's collision bodies.
+            q: (nq,) reduced configuration; ``None`` keeps the current
+                placement (after ``geometry.update`` or ``set_body_placement``).
+            max_distance: rho_0 [m], > 0 (``inf``: every pair). Pairs at or
+                beyond it are not reported, and the broad phase skips the
+                obstacles whose bounding boxes are farther away.
+            broad_phase: ``False`` computes every element-obstacle pair (the
+                brute-force reference the tests compare against).
+
+        Returns:
+            The :class:`DistanceReport`; pairs in collision have
+            ``distance <= 0`` and ``in_collision``.
+        """
+        max_distance = _check_max_distance(max_distance)
+        if q is not None:
+            geometry.update(q)
+        hits, calls = self._collect(geometry, max_distance, broad_phase)
+        return self._report(geometry, hits, max_distance, calls)
+
+    def _collect(
+        self, geometry: RobotGeometry, max_distance: float, broad_phase: bool
+    ) -> tuple[list[tuple[int, int, float, np.ndarray, np.ndarray]], int]:
+        """``(element, obstacle, unsigned distance, point on robot, point on obstacle)`` per
+        pair below ``max_distance``, and the number of narrow-phase calls made."""
+        collector = _Collector(self._request_unsigned, max_distance)
+        if broad_phase:
+            self._manager.distance(geometry.manager, None, collector.callback)
+        else:
+            for element in geometry.elements:
+                for obj in self._objects:
+                    collector.callback(obj, element.object, None)
+        element_of = geometry.element_of_geometry
+        out = []
+        for id1, id2, d, result in collector.hits:
+            k = self._index_of.get(id1)
+            if k is not None:  # as expected: o1 the obstacle
+                e = element_of[id2]
+                p_obstacle, p_robot = result.nearest_points
+            else:
+                e, k = element_of[id1], self._index_of[id2]
+                p_robot, p_obstacle = result.nearest_points
+            out.append((e, k, d, p_robot, p_obstacle))
+        return out, collector.calls
+
+    def _resolve(
+        self, geometry: RobotGeometry, hits: list[tuple[int, int, float, np.ndarray, np.ndarray]]
+    ) -> dict[tuple[int, int], tuple[int, float, np.ndarray, np.ndarray]]:
+        """``(body, obstacle) -> (element, signed distance, p_robot, p_obstacle)``, nearest element."""
+        best: dict[tuple[int, int], tuple[int, float, np.ndarray, np.ndarray]] = {}
+        body_of = geometry.body_of_element
+        for e, k, d, p_robot, p_obstacle in hits:
+            if d < 0.0:  # FCL's -1 for an overlap, without points
+                d, p_robot, p_obstacle = self._penetration(
+                    geometry.elements[e].object, self._objects[k]
+                )
+            key = (int(body_of[e]), k)
+            if key not in best or d < best[key][1]:
+                best[key] = (e, float(d), p_robot, p_obstacle)
+        return best
+
+    def _penetration(
+        self, robot_object: fcl.CollisionObject, obstacle_object: fcl.CollisionObject
+    ) -> tuple[float, np.ndarray, np.ndarray]:
+        """``(-depth, p_robot, p_obstacle)`` of an overlapping pair; ``-depth <= 0`` always.
+
+        FCL's collision query first (MPR, or FCL's closed forms where one
+        shape is a sphere): bounded cost, and its depth is exact for spheres and
+        flat faces along the contact normal. When that depth is at most
+        :attr:`Scene.exact_depth_limit`, the signed-distance query (EPA) replaces it
+        with the minimum translation depth and its witness points. EPA is not
+        used deeper in, where a curved body near an obstacle's axis costs it
+        up to 0.5 s per pair (docs/collision.md); there the result is MPR's
+        depth along its contact normal, with the two points at the contact
+        position -+ depth/2 along that normal.
+        """
+        result = fcl.CollisionResult()
+        fcl.collide(robot_object, obstacle_object, self._request_contact, result)
+        contact = max(result.contacts, key=lambda c: c.penetration_depth, default=None)
+        if contact is None or contact.penetration_depth <= self.exact_depth_limit:
+            signed = fcl.DistanceResult()
+            d = fcl.distance(robot_object, obstacle_object, self._request_signed, signed)
+            p_robot, p_obstacle = signed.nearest_points
+            if d > 0.0:
+                # EPA disagrees with GJK's overlap by a hair: a pair GJK found
+                # overlapping is never reported with d > 0; call it touching
+                # (coinciding points: the normal comes from FCL's contact).
+                middle = 0.5 * (np.asarray(p_robot) + np.asarray(p_obstacle))
+                return 0.0, middle, middle
+            return d, p_robot, p_obstacle
+        depth = float(contact.penetration_depth)
+        toward_obstacle = np.asarray(contact.normal, dtype=float)  # from o1 (robot) to o2
+        half = 0.5 * depth * toward_obstacle
+        return -depth, contact.pos + half, contact.pos - half
+
+    def _report(
+        self,
+        geometry: RobotGeometry,
+        hits: list[tuple[int, int, float, np.ndarray, np.ndarray]],
+        max_distance: float,
+        calls: int,
+    ) -> DistanceReport:
+        best = self._resolve(geometry, hits)
+        keys = sorted(best)
+        n = len(keys)
+        distance = np.array([best[key][1] for key in keys], dtype=float)
+        p_robot = np.array([best[key][2] for key in keys], dtype=float).reshape(n, 3)
+        p_obstacle = np.array([best[key][3] for key in keys], dtype=float).reshape(n, 3)
+        normal = self._normals(geometry, keys, best, distance, p_robot, p_obstacle)
+        for a in (p_robot, p_obstacle, normal):
+            a.setflags(write=False)
+        names = geometry.body_names
+        pairs = tuple(
+            PairDistance(
+                body=names[b],
+                body_index=b,
+                obstacle_index=k,
+                distance=float(distance[i]),
+                point_robot=p_robot[i],
+                point_obstacle=p_obstacle[i],
+                normal=normal[i],
+                in_collision=bool(distance[i] <= 0.0),
+                element_index=best[b, k][0],
+            )
+            for i, (b, k) in enumerate(keys)
+        )
+        body_nearest: list[PairDistance | None] = [None] * geometry.n_bodies
+        for p in pairs:
+            current = body_nearest[p.body_index]
+            if current is None or p.distance < current.distance:
+                body_nearest[p.body_index] = p
+        nearest = pairs[int(np.argmin(distance))] if pairs else None
+        return DistanceReport(
+            pairs=pairs,
+            body_names=names,
+            body_nearest=tuple(body_nearest),
+            max_distance=max_distance,
+            min_distance=nearest.distance if nearest else math.inf,
+            nearest_body=nearest.body if nearest else None,
+            nearest_obstacle=nearest.obstacle_index if nearest else None,
+            collision=bool(np.any(distance <= 0.0)),
+            narrow_phase_calls=calls,
+            q=geometry.q,
+        )
+
+    def _normals(
+        self,
+        geometry: RobotGeometry,
+        keys: list[tuple[int, int]],
+        best: dict[tuple[int, int], tuple[int, float, np.ndarray, np.ndarray]],
+        distance: np.ndarray,
+        p_robot: np.ndarray,
+        p_obstacle: np.ndarray,
+    ) -> np.ndarray:
+        """(n, 3) unit normals from the obstacle to the robot: the gradient of d in the robot's translation."""
+        diff = p_robot - p_obstacle
+        length = np.linalg.norm(diff, axis=1)
+        ok = length > DEGENERATE_SEPARATION
+        sign = np.where(distance > 0.0, 1.0, -1.0)
+        normal = np.zeros_like(diff)
+        normal[ok] = diff[ok] * (sign[ok] / length[ok])[:, None]
+        for i in np.flatnonzero(~ok):
+            element = geometry.elements[best[keys[i]][0]]
+            normal[i] = _contact_normal(element.object, self._objects[keys[i][1]])
+        return normal
+
+    # -------------------------------------------------------------- clearance
+    def clearance(
+        self, geometry: RobotGeometry, q: np.ndarray | None, max_distance: float = math.inf
+    ) -> float:
+        """Smallest signed distance [m] between the robot and any obstacle at ``q``.
+
+        ``min(clearance, max_distance)``: a finite ``max_distance`` lets the
+        broad phase stop looking past it. In collision the result is ``<= 0``,
+        minus the deepest penetration, equal to ``distances(...).min_distance``.
+        Cheaper than :meth:`distances` when clear of obstacles: FCL's compiled
+        callback, no report, and the traversal's bound is the running minimum
+        (a nearest-neighbour search); in collision it takes the penetration
+        pass of :meth:`distances` on the overlapping pairs.
+        """
+        max_distance = _check_max_distance(max_distance)
+        if q is not None:
+            geometry.update(q)
+        return self._clearance(geometry, max_distance)
+
+    def _clearance(self, geometry: RobotGeometry, max_distance: float) -> float:
+        # The same request as distances() (nearest points cost nothing extra):
+        # GJK's result depends on it by ~1e-6, and the two queries must agree.
+        data = fcl.DistanceData(self._request_unsigned, fcl.DistanceResult(max_distance))
+        self._manager.distance(geometry.manager, data, fcl.defaultDistanceCallback)
+        d = data.result.min_distance
+        if d > 0.0:
+            return min(d, max_distance)
+        # In contact or overlapping (FCL's -1): the depth needs the signed pass.
+        hits, _ = self._collect(geometry, _CONTACT_BOUND, broad_phase=True)
+        best = self._resolve(geometry, hits)
+        return min((v[1] for v in best.values()), default=0.0)
+
+    def clearances(
+        self, geometry: RobotGeometry, Q: np.ndarray, max_distance: float = math.inf
+    ) -> np.ndarray:
+        """(N,) :meth:`clearance` [m] at each row of ``Q`` (N, nq), e.g. a GA population.
+
+        Raises:
+            ConfigurationError: ``Q`` is not (N, nq) or has non-finite entries.
+        """
+        max_distance = _check_max_distance(max_distance)
+        Q = np.asarray(Q, dtype=float)
+        nq = geometry.robot.nq
+        if Q.ndim != 2 or Q.shape[1] != nq:
+            raise ConfigurationError(f"Q must have shape (N, {nq}), got shape {Q.shape}")
+        out = np.empty(len(Q))
+        update, clearance = geometry.update, self._clearance
+        for i, q in enumerate(Q):
+            update(q)
+            out[i] = clearance(geometry, max_distance)
+        return out

@@ -1,0 +1,23 @@
+"""The planning layer: artificial potential field (Eqs. 12-14) and path generator (Eqs. 15-20)."""
+
+from .field import FieldEvaluation, PotentialField
+from .generator import GAEvent, PathGenerator, PlannerLog, PlanningStop, StallReport
+from .kinematic import KinematicRun, run_kinematic
+from .potentials import AttractiveTerm, RepulsiveTerm, attractive, attractive_eq13, repulsive
+
+__all__ = [
+    "AttractiveTerm",
+    "FieldEvaluation",
+    "GAEvent",
+    "KinematicRun",
+    "PathGenerator",
+    "PlannerLog",
+    "PlanningStop",
+    "PotentialField",
+    "RepulsiveTerm",
+    "StallReport",
+    "attractive",
+    "attractive_eq13",
+    "repulsive",
+    "run_kinematic",
+]

@@ -1,0 +1,429 @@
+r"""The path generator of Eqs. (15)-(20): from the potential field to ``X_d, Xd_dot, Xd_ddot``.
+
+The planner keeps its own point :math:`Z_p` in the task space (the paper's
+:math:`z = [z_e, z_c]`) and moves it down the potential, Eqs. (16) and (19):
+
+.. math:: \dot Z_p = -\alpha(\tilde Z)\, K_f\, \nabla_X U_{total}(Z_p),\qquad
+          \alpha(\tilde Z) = \frac{1}{k_\beta\, \beta(\tilde Z) + 1/K},\qquad
+          \beta(\tilde Z) = \tilde Z^T \tilde Z
+
+(Eqs. 17, 18, 20; :math:`\tilde Z = Z_d - Z` the controller's task error, the
+motion feedback; :math:`k_\beta` is the weight the paper also calls
+:math:`K_f`). The field is evaluated at the planning rate with the robot's
+measured posture, its bodies translated to :math:`Z_p`
+(:meth:`PotentialField.place_bodies`): the planner's own point, not the robot's
+lagging one, so that the tracking lag is not inside the planner's loop. The
+command is scaled so that neither the end-effector's nor the platform's part
+exceeds its speed limit (one factor for both, so the two stay coordinated).
+
+The reference handed to the controller is :math:`Z_p` through a critically
+damped second-order filter of natural frequency :math:`\omega_f`,
+
+.. math:: \ddot X_d = \omega_f^2 (Z_p - X_d) - 2\omega_f \dot X_d,
+
+integrated at every control update, so that :math:`X_d`, :math:`\dot X_d`
+and :math:`\ddot X_d` are continuous (computed-torque control needs
+:math:`\ddot X_d`). The desired heading follows from the nonholonomic
+constraint, Eq. (5):
+:math:`\dot\varphi_d = (\dot y_{cd}\cos\varphi_d - \dot x_{cd}\sin\varphi_d)/d`.
+
+**The genetic algorithm** (Section 3) runs at the start and whenever the arm's
+manipulability at the measured configuration falls below ``ga_trigger``
+(not more often than ``ga_cooldown``). Its platform placement becomes the
+temporary target ``q_GA`` of Eq. (13), kept *relative to the end-effector it
+was computed for*: ``q_GA(t) = z_e,xy(t) + delta``, ``delta = q_GA - z_e,xy``
+at the GA's time, so that the platform keeps the well-conditioned placement
+the GA chose while the end-effector travels (a fixed point would hold the
+platform back as the end-effector moves on). Within ``D`` of the end-effector
+target, ``delta`` becomes the goal's own offset (platform target minus
+end-effector target, the GA's solution at the target).
+
+**Ends.** When the robot's end-effector has been within ``goal_tolerance`` of
+its target and slow for ``goal_hold`` seconds, the generator raises
+:class:`~wmm.sim.StopSimulation` ("goal reached"). Where the gradient vanishes
+away from the target (a local minimum) or the distance to the goal has not
+fallen by ``stall_progress`` within ``stall_window`` (oscillation or a creep),
+it stops with a :class:`StallReport` saying where and what the forces were,
+instead of hanging or wandering.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..control.computed_torque import ControlOutput, TaskReference
+from ..errors import PlanningError
+from ..params import PlannerParams
+from ..sim.simulator import StopSimulation
+from .field import FieldEvaluation, PotentialField
+
+__all__ = ["GAEvent", "PathGenerator", "PlannerLog", "PlanningStop", "StallReport"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class StallReport:
+    """Where and why the planned motion stalled.
+
+    Attributes:
+        t: [s] time of the stall.
+        kind: ``"local minimum"`` (the gradient vanished) or ``"no progress"``
+            (oscillating or creeping).
+        X: (5,) task position [m].
+        distance_to_goal: [m] |X - X_goal|.
+        attractive_force: (5,) -grad U_att [J/m].
+        repulsive_force: (5,) -grad U_rep [J/m].
+        nearest_obstacle: index of the nearest obstacle within rho_0, or None.
+        clearance: [m] smallest robot-obstacle distance within rho_0 (inf if none).
+    """
+
+    t: float
+    kind: str
+    X: np.ndarray
+    distance_to_goal: float
+    attractive_force: np.ndarray
+    repulsive_force: np.ndarray
+    nearest_obstacle: int | None
+    clearance: float
+
+    def describe(self) -> str:
+        """One line naming the place and the forces."""
+        f = np.round
+        return (
+            f"planner stalled ({self.kind}) at t = {self.t:.2f} s: end-effector at {f(self.X[:3], 3).tolist()}, "
+            f"platform at {f(self.X[3:], 3).tolist()}, {self.distance_to_goal:.3f} m from the goal; "
+            f"attractive force {f(self.attractive_force, 3).tolist()}, repulsive force "
+            f"{f(self.repulsive_force, 3).tolist()} J/m"
+            + (
+                f"; nearest obstacle #{self.nearest_obstacle} at {self.clearance:.3f} m"
+                if self.nearest_obstacle is not None
+                else ""
+            )
+        )
+
+
+class PlanningStop(StopSimulation):
+    """A :class:`~wmm.sim.StopSimulation` raised by the planner, carrying its report (or None)."""
+
+    def __init__(
+        self, reason: str, stall: StallReport | None = None, goal_reached: bool = False
+    ) -> None:
+        super().__init__(reason, diverged=False)
+        self.stall = stall
+        self.goal_reached = goal_reached
+
+
+@dataclass(frozen=True)
+class GAEvent:
+    """One run of the genetic algorithm during planning.
+
+    Attributes:
+        t: [s] when it ran.
+        trigger: ``"start"``, ``"target"`` or ``"singularity"``.
+        target: (3,) the end-effector position it was given [m].
+        success: it found a feasible placement.
+        q_ga: (2,) the platform placement [m] (the temporary target, if used).
+        q: (nq,) the whole configuration it chose.
+        reason: its stopping reason.
+        wall_time: [s].
+    """
+
+    t: float
+    trigger: str
+    target: np.ndarray
+    success: bool
+    q_ga: np.ndarray
+    q: np.ndarray
+    reason: str
+    wall_time: float
+
+
+#: ``solve(q_now, ee_target, travel) -> RedundancyResult``-like (fields success, q_ga, q,
+#: reason, wall_time); ``travel`` is the (2,) direction the end-effector is heading in.
+Solver = Callable[[np.ndarray, np.ndarray], object]
+
+
+@dataclass
+class _FilterState:
+    Z_p: np.ndarray
+    X_d: np.ndarray
+    Xd_dot: np.ndarray
+    Xd_ddot: np.ndarray
+    phi_d: float
+
+
+@dataclass
+class PlannerLog:
+    """What the planner did, for the results (arrays at the planning rate)."""
+
+    t: list = field(default_factory=list)
+    Z_p: list = field(default_factory=list)
+    alpha: list = field(default_factory=list)
+    command: list = field(default_factory=list)
+    grad_att: list = field(default_factory=list)
+    grad_rep: list = field(default_factory=list)
+    clearance: list = field(default_factory=list)
+    phi_d: list = field(default_factory=list)
+    ga_events: list = field(default_factory=list)
+
+
+class PathGenerator:
+    """A reference source (``ref(t, q, v, last) -> TaskReference``) driven by the potential field.
+
+    Args:
+        field: the potential field (robot, obstacles, potential parameters).
+        goal: (5,) ``[end-effector target (3), platform target (2)]`` [m].
+        X_start: (5,) where the desired trajectory starts (the paper's
+            "desired start") [m].
+        phi_start: [rad] desired heading at the start.
+        params: planner parameters.
+        solver: the genetic algorithm, ``solver(q_now, ee_target)``, or None.
+        ga_offset: (2,) an initial temporary-target offset ``delta`` [m] (for
+            runs without a solver); ``None``: no temporary target until the GA runs.
+    """
+
+    def __init__(
+        self,
+        field: PotentialField,
+        goal: np.ndarray,
+        X_start: np.ndarray,
+        phi_start: float,
+        params: PlannerParams | None = None,
+        solver: Solver | None = None,
+        ga_offset: np.ndarray | None = None,
+    ) -> None:
+        self.field = field
+        self.robot = field.robot
+        self.params = params or PlannerParams()
+        self.goal = _vec5(goal, "goal")
+        X_start = _vec5(X_start, "X_start")
+        self.solver = solver
+        #: [rad or m] the GA's joint margin (set by the caller; the trigger uses half of it).
+        self.joint_margin = 0.1
+        self.ga_offset = None if ga_offset is None else np.array(ga_offset, dtype=float)
+        self._goal_offset = self.goal[3:] - self.goal[:2]
+        self._state = _FilterState(
+            X_start.copy(), X_start.copy(), np.zeros(5), np.zeros(5), float(phi_start)
+        )
+        self._u = np.zeros(5)
+        self._t_prev: float | None = None
+        self._t_next = 0.0
+        self._period = 1.0 / self.params.rate
+        self._progress: deque[tuple[float, float]] = deque()
+        self._small_grad_since: float | None = None
+        self._goal_since: float | None = None
+        self._last_ga = -math.inf
+        self.log = PlannerLog()
+        self.last_eval: FieldEvaluation | None = None
+        self.stall: StallReport | None = None
+        self.goal_reached = False
+        self._started = False
+
+    # ----------------------------------------------------------------- state
+    @property
+    def heading(self) -> float:
+        """[rad] desired heading (Eq. 5)."""
+        return self._state.phi_d
+
+    def reference(self) -> TaskReference:
+        """The current desired task motion."""
+        s = self._state
+        return TaskReference(s.X_d.copy(), s.Xd_dot.copy(), s.Xd_ddot.copy())
+
+    # ------------------------------------------------------------------ GA
+    def run_ga(
+        self, t: float, q: np.ndarray, ee_target: np.ndarray, trigger: str
+    ) -> GAEvent | None:
+        """Run the solver and make its placement the temporary target."""
+        if self.solver is None:
+            return None
+        travel = self.goal[:2] - np.asarray(ee_target, dtype=float)[:2]
+        res = self.solver(q, ee_target, travel if np.linalg.norm(travel) > 1e-6 else None)
+        self._last_ga = t
+        event = GAEvent(
+            t,
+            trigger,
+            np.array(ee_target, float),
+            bool(res.success),
+            np.array(res.q_ga),
+            np.array(res.q),
+            res.reason,
+            res.wall_time,
+        )
+        self.log.ga_events.append(event)
+        log.info(
+            "GA (%s) at t = %.2f s: %s, q_GA = %s (%s)",
+            trigger,
+            t,
+            "ok" if res.success else "failed",
+            np.round(res.q_ga, 3),
+            res.reason,
+        )
+        if res.success:
+            self.ga_offset = (
+                np.array(res.q_ga, dtype=float) - np.asarray(ee_target, dtype=float)[:2]
+            )
+        return event
+
+    def temporary_offset(self, X: np.ndarray) -> np.ndarray | None:
+        """(2,) delta of ``q_GA = z_e,xy + delta`` at the task position ``X`` (or None)."""
+        if float(np.linalg.norm(X[:3] - self.goal[:3])) < self.field.params.D:
+            return self._goal_offset
+        return self.ga_offset
+
+    # --------------------------------------------------------------- update
+    def _update(self, t: float, q: np.ndarray, last: ControlOutput | None) -> None:
+        p = self.params
+        if not self._started:
+            self._started = True
+            if self.solver is not None:
+                self.run_ga(t, q, self._state.X_d[:3], "start")
+        Z_p = self._state.Z_p
+        ev = self.field.evaluate(q, self.goal, self.temporary_offset(Z_p), X_plan=Z_p)
+        self.last_eval = ev
+        grad = ev.grad
+        z_err = np.zeros(5) if last is None else np.asarray(last.e)
+        beta = float(z_err @ z_err)  # Eq. (18)
+        alpha = 1.0 / (p.feedback_gain * beta + 1.0 / p.alpha_max)  # Eq. (20)
+        u = -alpha * p.gradient_gain * grad  # Eqs. (16), (19)
+        s_e = np.linalg.norm(u[:3]) / p.speed_ee
+        s_c = np.linalg.norm(u[3:]) / p.speed_platform
+        scale = max(s_e, s_c, 1.0)
+        self._u = u / scale
+        clearance = ev.distances.min_distance
+        lg = self.log
+        lg.t.append(t)
+        lg.Z_p.append(Z_p.copy())
+        lg.alpha.append(alpha)
+        lg.command.append(self._u.copy())
+        lg.grad_att.append(ev.grad_att.copy())
+        lg.grad_rep.append(ev.grad_rep.copy())
+        lg.clearance.append(clearance)
+        lg.phi_d.append(self._state.phi_d)
+        # GA when the arm nears a singularity or a joint limit.
+        if self.solver is not None and t - self._last_ga >= p.ga_cooldown:
+            J_arm = self.robot.arm_position_jacobian(q)
+            w = (
+                float(np.prod(np.linalg.svd(J_arm, compute_uv=False)))
+                if J_arm.shape[0] <= J_arm.shape[1]
+                else 0.0
+            )
+            margin = 0.5 * self.joint_margin
+            near_limit = bool(
+                np.any(q[3:] < self.robot.arm_lower + margin)
+                or np.any(q[3:] > self.robot.arm_upper - margin)
+            )
+            if w < p.ga_trigger:
+                self.run_ga(t, q, self._state.X_d[:3], "singularity")
+            elif near_limit:
+                self.run_ga(t, q, self._state.X_d[:3], "joint limit")
+        self._check_end(t, ev, grad, self.robot.ee_position(q))
+
+    def _check_end(self, t: float, ev: FieldEvaluation, grad: np.ndarray, ee: np.ndarray) -> None:
+        p = self.params
+        ee_dist = float(np.linalg.norm(ee - self.goal[:3]))
+        rho = ev.rho_rt
+        # Goal: the robot's end-effector within tolerance and the reference slow, for goal_hold.
+        slow = float(np.linalg.norm(self._state.Xd_dot[:3])) < 0.01
+        if ee_dist < p.goal_tolerance and slow:
+            if self._goal_since is None:
+                self._goal_since = t
+            if t - self._goal_since >= p.goal_hold:
+                self.goal_reached = True
+                raise PlanningStop(
+                    f"goal reached at t = {t:.2f} s: end-effector {ee_dist * 1000:.1f} mm from the target",
+                    goal_reached=True,
+                )
+        else:
+            self._goal_since = None
+        if float(np.linalg.norm(ev.X[:3] - self.goal[:3])) < p.goal_tolerance:
+            return  # the planner's point has arrived; the robot is catching up
+        # Local minimum: the total force vanishes away from the target.
+        if float(np.linalg.norm(grad)) < p.stall_force:
+            if self._small_grad_since is None:
+                self._small_grad_since = t
+            if t - self._small_grad_since >= 1.0:
+                self._stall(t, ev, "local minimum")
+        else:
+            self._small_grad_since = None
+        # No progress: the distance to the goal must fall within the window.
+        self._progress.append((t, rho))
+        while self._progress and self._progress[0][0] < t - p.stall_window:
+            self._progress.popleft()
+        t0, rho0 = self._progress[0]
+        if (
+            t - t0 >= p.stall_window - self._period
+            and rho0 - min(r for _, r in self._progress) < p.stall_progress
+        ):
+            self._stall(t, ev, "no progress")
+
+    def _stall(self, t: float, ev: FieldEvaluation, kind: str) -> None:
+        rep = ev.distances
+        report = StallReport(
+            t,
+            kind,
+            ev.X.copy(),
+            ev.rho_rt,
+            -ev.grad_att,
+            -ev.grad_rep,
+            rep.nearest_obstacle,
+            rep.min_distance,
+        )
+        self.stall = report
+        raise PlanningStop(report.describe(), stall=report)
+
+    # ------------------------------------------------------------ reference
+    def __call__(
+        self,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray | None = None,
+        last: ControlOutput | None = None,
+    ) -> TaskReference:
+        """The desired motion at time ``t`` (a :class:`~wmm.sim.ReferenceSource`)."""
+        s = self._state
+        if self._t_prev is not None:
+            dt = t - self._t_prev
+            if dt < 0:
+                raise PlanningError(f"time went backwards: {self._t_prev} -> {t}")
+            self._integrate(dt)
+        self._t_prev = t
+        if t >= self._t_next - 1e-12:
+            self._update(t, q, last)
+            self._t_next = t + self._period
+        return TaskReference(s.X_d.copy(), s.Xd_dot.copy(), s.Xd_ddot.copy())
+
+    def _integrate(self, dt: float) -> None:
+        """Advance Z_p (held command), the reference filter and the heading by ``dt``."""
+        if dt == 0.0:
+            return
+        s = self._state
+        w = self.params.smoothing
+        # Sub-steps keep w * h <= 0.05 whatever the caller's period (semi-implicit Euler).
+        n = max(1, math.ceil(dt * w / 0.05))
+        h = dt / n
+        d = self.robot.offset
+        u = self._u
+        for _ in range(n):
+            s.Z_p = s.Z_p + h * u
+            s.Xd_ddot = w * w * (s.Z_p - s.X_d) - 2.0 * w * s.Xd_dot
+            xd_prev = s.Xd_dot
+            s.Xd_dot = s.Xd_dot + h * s.Xd_ddot
+            s.X_d = s.X_d + 0.5 * h * (xd_prev + s.Xd_dot)
+            vx, vy = s.Xd_dot[3], s.Xd_dot[4]
+            s.phi_d += h * (vy * math.cos(s.phi_d) - vx * math.sin(s.phi_d)) / d  # Eq. (5)
+        s.Xd_ddot = w * w * (s.Z_p - s.X_d) - 2.0 * w * s.Xd_dot
+
+
+def _vec5(x, name: str) -> np.ndarray:
+    a = np.array(x, dtype=float)
+    if a.shape != (5,) or not np.all(np.isfinite(a)):
+        raise PlanningError(f"{name} must be 5 finite numbers [x_e, y_e, z_e, x_c, y_c], got {x!r}")
+    return a

@@ -1,0 +1,112 @@
+r"""Plan without dynamics: the robot follows the planner perfectly with resolved rates.
+
+A preview of what the planner does, and the way the planning layer is tested
+on its own: at each step of ``dt`` the robot moves with
+
+.. math:: v = J^\#(q)\,\big(\dot X_d + k\,(X_d - X(q))\big),\qquad \dot q = H(q)\, v,
+
+(``J^#`` the damped least-squares inverse, ``k`` a tracking gain), integrated
+with the midpoint rule. The planner sees the tracking error through the same
+``last`` argument the simulator gives it, so its motion feedback works.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import NamedTuple
+
+import numpy as np
+
+from ..control.computed_torque import ControlOutput
+from ..sim.simulator import StopSimulation
+from .generator import PathGenerator
+
+__all__ = ["KinematicRun", "run_kinematic"]
+
+
+class KinematicRun(NamedTuple):
+    """A kinematic planning run (arrays at the step rate).
+
+    Attributes:
+        t: (N,) [s]; q: (N, nq); X: (N, 5) task position; X_d: (N, 5) desired;
+        clearance: (N,) smallest robot-obstacle distance within rho_0 (inf beyond) [m];
+        status: ``completed`` or ``stopped``; reason: why it ended;
+        goal_reached: the planner reported the goal; wall_time: [s].
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    X: np.ndarray
+    X_d: np.ndarray
+    clearance: np.ndarray
+    status: str
+    reason: str
+    goal_reached: bool
+    wall_time: float
+
+
+def _resolved(robot, q, xd, damping=0.01, threshold=0.01):
+    J = robot.task_jacobian(q)
+    s = np.linalg.svd(J, compute_uv=False)
+    sigma = float(s[-1]) if len(s) == 5 else 0.0
+    lam2 = damping**2 * (1.0 - (sigma / threshold) ** 2) if sigma < threshold else 0.0
+    return J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(5), xd)
+
+
+def run_kinematic(
+    planner: PathGenerator, q0: np.ndarray, duration: float, dt: float = 0.01, gain: float = 10.0
+) -> KinematicRun:
+    """Run ``planner`` on an ideal tracker from ``q0`` for ``duration`` [s] with step ``dt`` [s]."""
+    robot = planner.robot
+    q = robot.check_q(q0).copy()
+    n = round(duration / dt)
+    T, Q, Xs, Xds, C = [], [], [], [], []
+    status, reason = "completed", f"reached the end of the run at t = {n * dt:.6g} s"
+    last = None
+    t0 = time.perf_counter()
+    try:
+        for k in range(n + 1):
+            t = k * dt
+            ref = planner(t, q, None, last)
+            X = robot.task_position(q)
+            e = ref.X_d - X
+            last = ControlOutput(
+                np.zeros(robot.nv),
+                X,
+                ref.Xd_dot,
+                e,
+                np.zeros(5),
+                np.zeros(robot.nv),
+                0.0,
+                0.0,
+                0.0,
+                False,
+                False,
+            )
+            T.append(t)
+            Q.append(q.copy())
+            Xs.append(X)
+            Xds.append(ref.X_d)
+            ev = planner.last_eval
+            C.append(ev.distances.min_distance if ev is not None else math.inf)
+            if k == n:
+                break
+            cmd = ref.Xd_dot + gain * e
+            v1 = _resolved(robot, q, cmd)
+            q_mid = q + 0.5 * dt * (robot.velocity_map(q) @ v1)
+            v2 = _resolved(robot, q_mid, cmd)
+            q = q + dt * (robot.velocity_map(q_mid) @ v2)
+    except StopSimulation as stop:
+        status, reason = "stopped", stop.reason
+    return KinematicRun(
+        np.array(T),
+        np.array(Q),
+        np.array(Xs),
+        np.array(Xds),
+        np.array(C),
+        status,
+        reason,
+        planner.goal_reached,
+        time.perf_counter() - t0,
+    )

@@ -1,0 +1,271 @@
+"""NSGA-II (pymoo) on :class:`~wmm.redundancy.problem.PlacementProblem`: seeded, warm-started.
+
+**The loop.** pymoo's NSGA-II is stepped generation by generation
+(``setup`` / ``next``) so that the stopping rule is item I's: go on until a
+candidate meets the end-effector tolerance (and the other constraints), then
+for at least ``min_generations`` and until the chosen solution has not improved
+for ``patience`` generations; stop at ``max_generations`` or ``time_budget``
+otherwise, and say which.
+
+**Seeding and warm start.** The initial population holds the current
+configuration, the previous solution (when given), Gaussian perturbations of
+the current configuration and uniform samples of the bounds, all drawn from one
+``numpy.random.Generator`` of ``params.seed``; pymoo's operators get the same
+seed. The same inputs and seed give the same result.
+
+**Choosing one solution from the Pareto front.** Among the feasible
+non-dominated candidates, each objective is scaled by its range on the front
+and the candidate with the smallest sum (the point nearest the ideal point
+in the L1 sense) is chosen; ties go to the smaller energy. When the current
+configuration is feasible its objectives are ``(0, 0)``, it dominates every
+other candidate, and the displacement returned is exactly zero (item III).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import NamedTuple
+
+import numpy as np
+from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.termination import get_termination
+
+from ..errors import RedundancyError
+from ..model.robot import Robot
+from ..params import GAParams
+from .problem import ClearanceFn, PlacementProblem, PlacementRepair
+
+__all__ = ["RedundancyResolver", "RedundancyResult"]
+
+
+class RedundancyResult(NamedTuple):
+    """What one call of the genetic algorithm found.
+
+    Attributes:
+        success: a candidate satisfies every constraint.
+        reason: why the search stopped, in words (constraint values if it failed).
+        q: (nq,) chosen configuration ``[x_c, y_c, phi, arm...]``.
+        q_ga: (2,) its platform position, the temporary target of Eq. (13) [m].
+        heading: its heading [rad].
+        posture: (n_arm,) its arm joints.
+        displacement: (nq,) ``q - q_now`` (heading wrapped).
+        objectives: (2,) ``[energy J s^2, joint travel rad]`` of the chosen one.
+        ee_error: [m] its end-effector error.
+        manipulability: its arm manipulability.
+        clearance: [m] its clearance (``inf`` without a scene).
+        pareto_X: (k, nq) the final non-dominated candidates.
+        pareto_F: (k, 2) their objectives.
+        pareto_G: (k, n_constr) their constraint values (``<= 0`` satisfied).
+        generations: generations run.
+        evaluations: candidate evaluations.
+        wall_time: [s].
+    """
+
+    success: bool
+    reason: str
+    q: np.ndarray
+    q_ga: np.ndarray
+    heading: float
+    posture: np.ndarray
+    displacement: np.ndarray
+    objectives: np.ndarray
+    ee_error: float
+    manipulability: float
+    clearance: float
+    pareto_X: np.ndarray
+    pareto_F: np.ndarray
+    pareto_G: np.ndarray
+    generations: int
+    evaluations: int
+    wall_time: float
+
+
+def _choose(F: np.ndarray) -> int:
+    """Index of the compromise solution of the module docstring."""
+    if len(F) == 1:
+        return 0
+    lo, hi = F.min(axis=0), F.max(axis=0)
+    span = np.where(hi - lo > 0, hi - lo, 1.0)
+    score = ((F - lo) / span).sum(axis=1)
+    order = np.lexsort((F[:, 0], score))
+    return int(order[0])
+
+
+class RedundancyResolver:
+    """Finds a platform placement and arm posture that reach a target away from singularities.
+
+    Args:
+        robot: the robot.
+        params: GA parameters (:class:`~wmm.params.GAParams`).
+        clearance: batched clearance ``(N, nq) -> (N,)`` from the FCL scene,
+            or ``None`` when there are no obstacles.
+    """
+
+    def __init__(
+        self, robot: Robot, params: GAParams | None = None, clearance: ClearanceFn | None = None
+    ) -> None:
+        self.robot = robot
+        self.params = params or GAParams()
+        self.clearance = clearance
+        self.calls = 0
+
+    def solve(
+        self,
+        q_now: np.ndarray,
+        target: np.ndarray,
+        previous: RedundancyResult | np.ndarray | None = None,
+        seed: int | None = None,
+        travel: np.ndarray | None = None,
+    ) -> RedundancyResult:
+        """Run the GA from the configuration ``q_now`` for the end-effector ``target`` (3,) [m].
+
+        Args:
+            q_now: (nq,) current configuration.
+            target: (3,) end-effector position to reach.
+            previous: the last result (or a configuration) to warm-start from.
+            seed: overrides ``params.seed`` for this call.
+            travel: (2,) direction the end-effector is travelling in: the
+                platform must stay ``params.trail`` behind it (None: no such constraint).
+        """
+        robot, p = self.robot, self.params
+        q_now = robot.check_q(q_now, "q_now")
+        target = np.asarray(target, dtype=float)
+        if target.shape != (3,) or not np.all(np.isfinite(target)):
+            raise RedundancyError(f"target must be 3 finite numbers [m], got {target!r}")
+        seed = p.seed if seed is None else int(seed)
+        t0 = time.perf_counter()
+        self.calls += 1
+        problem = PlacementProblem(robot, q_now, target, p, self.clearance, travel)
+        rng = np.random.default_rng(seed)
+        X0 = self._initial_population(problem, q_now, previous, rng)
+        algorithm = NSGA2(
+            pop_size=p.pop_size, sampling=X0, repair=PlacementRepair(), eliminate_duplicates=True
+        )
+        algorithm.setup(
+            problem,
+            termination=get_termination("n_gen", p.max_generations),
+            seed=seed,
+            verbose=False,
+        )
+
+        best_key: tuple[float, ...] | None = None
+        stale = 0
+        generations = 0
+        reason = ""
+        while algorithm.has_next():
+            algorithm.next()
+            generations = algorithm.n_gen - 1 if algorithm.n_gen is not None else generations + 1
+            opt = algorithm.opt
+            feasible = opt[opt.get("CV")[:, 0] <= 0.0] if len(opt) else opt
+            if len(feasible):
+                F = feasible.get("F")
+                k = _choose(F)
+                key = tuple(np.round(F[k], 12))
+                if best_key is not None and key >= best_key:
+                    stale += 1
+                else:
+                    stale = 0
+                    best_key = key
+                if generations >= p.min_generations and stale >= p.patience:
+                    reason = f"feasible; no improvement for {p.patience} generations"
+                    break
+                if np.all(F[k] == 0.0) and generations >= 1:
+                    reason = "the current configuration satisfies every constraint: no displacement"
+                    break
+            if time.perf_counter() - t0 > p.time_budget:
+                reason = f"time budget of {p.time_budget:g} s used up"
+                break
+        else:
+            reason = f"budget of {p.max_generations} generations used up"
+        return self._result(
+            problem, algorithm, q_now, generations, reason, time.perf_counter() - t0
+        )
+
+    def _initial_population(self, problem, q_now, previous, rng) -> np.ndarray:
+        p = self.params
+        lo, hi = problem.xl, problem.xu
+        seeds = [np.clip(q_now, lo, hi)]
+        if previous is not None:
+            prev = (
+                previous.q
+                if isinstance(previous, RedundancyResult)
+                else np.asarray(previous, dtype=float)
+            )
+            prev = prev.copy()
+            prev[2] = q_now[2] + ((prev[2] - q_now[2] + np.pi) % (2 * np.pi) - np.pi)
+            seeds.append(np.clip(prev, lo, hi))
+        n_rest = p.pop_size - len(seeds)
+        n_gauss = n_rest // 2
+        span = hi - lo
+        centre = seeds[-1]
+        gauss = np.clip(centre + 0.15 * span * rng.standard_normal((n_gauss, len(lo))), lo, hi)
+        uniform = lo + span * rng.random((n_rest - n_gauss, len(lo)))
+        return np.vstack([np.array(seeds), gauss, uniform])
+
+    def _result(
+        self, problem: PlacementProblem, algorithm, q_now, generations, reason, wall
+    ) -> RedundancyResult:
+        p = self.params
+        opt = algorithm.opt
+        if opt is None or len(opt) == 0:  # pragma: no cover - pymoo always keeps one
+            opt = algorithm.pop
+        feasible_mask = opt.get("CV")[:, 0] <= 0.0
+        pareto = opt[feasible_mask] if feasible_mask.any() else opt
+        X, F, G = pareto.get("X"), pareto.get("F"), pareto.get("G")
+        success = bool(feasible_mask.any())
+        if success:
+            k = _choose(F)
+        else:
+            k = int(np.argmin(np.maximum(G, 0.0).sum(axis=1)))
+        x = X[k].copy()
+        _, measures = problem.constraints(x[None, :])
+        err = float(measures["ee_error"][0])
+        manip = float(measures["manipulability"][0])
+        clear = float(measures["clearance"][0]) if "clearance" in measures else math.inf
+        if not success:
+            problems = []
+            if err > p.ee_tolerance:
+                problems.append(
+                    f"end-effector error {err:.4g} m > tolerance {p.ee_tolerance:g} m (target out of reach?)"
+                )
+            if manip < p.manipulability_threshold:
+                problems.append(
+                    f"arm manipulability {manip:.4g} < threshold {p.manipulability_threshold:g}"
+                )
+            if clear < p.clearance_margin:
+                problems.append(
+                    f"clearance {clear:.4g} m < margin {p.clearance_margin:g} m (target inside or next to an obstacle?)"
+                )
+            if "platform_ahead" in measures and measures["platform_ahead"][0] > -p.trail:
+                problems.append(
+                    f"the platform is {measures['platform_ahead'][0] + p.trail:.3g} m short of trailing the end-effector"
+                )
+            reason = (
+                f"no candidate satisfies every constraint ({reason}); the best has "
+                + "; ".join(problems)
+            )
+        disp = problem.displacement(x[None, :])[0]
+        if success and np.all(np.abs(disp) < 1e-12):
+            x, disp = q_now.copy(), np.zeros_like(disp)
+        for a in (x, disp, F, G, X):
+            a.setflags(write=False)
+        return RedundancyResult(
+            success=success,
+            reason=reason,
+            q=x,
+            q_ga=x[:2].copy(),
+            heading=float(x[2]),
+            posture=x[3:].copy(),
+            displacement=disp,
+            objectives=problem.objectives(x[None, :])[0],
+            ee_error=err,
+            manipulability=manip,
+            clearance=clear,
+            pareto_X=X,
+            pareto_F=F,
+            pareto_G=G,
+            generations=generations,
+            evaluations=problem.evaluations,
+            wall_time=wall,
+        )
