@@ -80,6 +80,69 @@ def build_parser() -> argparse.ArgumentParser:
     p_info.add_argument("--json", action="store_true", help="print JSON instead of text")
     p_info.set_defaults(func=_cmd_info)
 
+    p_run = sub.add_parser(
+        "run",
+        help="run a scenario file",
+        description="Run a scenario: redundancy resolution (GA), potential-field planning, computed-torque "
+        "control and simulation; write summary.json, trajectory.csv and the plots into --out.",
+    )
+    p_run.add_argument("scenario", help="scenario YAML file (docs/scenarios.md)")
+    p_run.add_argument(
+        "--out", default=None, help="results folder (default: results/<scenario name>)"
+    )
+    p_run.add_argument(
+        "--duration", type=float, default=None, help="simulated time [s] (overrides the file)"
+    )
+    p_run.add_argument("--quiet", action="store_true", help="no progress bar")
+    p_run.add_argument(
+        "--view",
+        action="store_true",
+        help="animate the run live in a meshcat browser view (127.0.0.1)",
+    )
+    p_run.add_argument(
+        "--html", metavar="FILE", help="also write a self-contained HTML animation to FILE"
+    )
+    p_run.add_argument(
+        "--wait", action="store_true", help="with --view: wait for a browser to connect first"
+    )
+    p_run.add_argument(
+        "--open", dest="open_browser", action="store_true", help="with --view: open a browser"
+    )
+    p_run.set_defaults(func=_cmd_run)
+
+    p_val = sub.add_parser(
+        "validate",
+        help="check a scenario file",
+        description="Check a scenario file (keys, types, ranges, files, the start pose and clearance, "
+        "the target's reach) without running it.",
+    )
+    p_val.add_argument("scenario", nargs="+", help="scenario YAML file(s)")
+    p_val.set_defaults(func=_cmd_validate)
+
+    p_view = sub.add_parser(
+        "view",
+        help="replay a finished run",
+        description="Rebuild the 3-D view of a finished run from its results folder (scenario.json, "
+        "trajectory.csv): write a self-contained HTML animation (default DIR/view.html), or with --live "
+        "serve it in a meshcat view on 127.0.0.1 until Ctrl-C.",
+    )
+    p_view.add_argument("results", metavar="DIR", help="the --out folder of 'wmm run'")
+    p_view.add_argument(
+        "--html", metavar="FILE", help="where to write the HTML animation (default DIR/view.html)"
+    )
+    p_view.add_argument(
+        "--live",
+        action="store_true",
+        help="serve the animation in a live meshcat view until Ctrl-C",
+    )
+    p_view.add_argument(
+        "--wait", action="store_true", help="with --live: wait for a browser to connect"
+    )
+    p_view.add_argument(
+        "--open", dest="open_browser", action="store_true", help="with --live: open a browser"
+    )
+    p_view.set_defaults(func=_cmd_view)
+
     p_bench = sub.add_parser(
         "bench",
         help="run the benchmarks",
@@ -182,6 +245,95 @@ def _cmd_info(args: argparse.Namespace) -> int:
     lines.append(f"collision  {len(summary['collision_geometry'])} links with collision geometry")
     print("\n".join(lines))
     return EXIT_OK
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from .scenario import build, load_scenario
+
+    for path in args.scenario:
+        sc = load_scenario(path)
+        b = build(sc)
+        print(
+            f"{path}: ok ({sc.name}: {b.robot.name}, {len(sc.obstacles)} obstacles, start "
+            f"{[round(float(x), 3) for x in b.q0]}, target {list(sc.target.ee)})"
+        )
+    return EXIT_OK
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .progress import ProgressBar
+    from .results import save_outcome
+    from .scenario import load_scenario, run_scenario
+
+    sc = load_scenario(args.scenario)
+    out_dir = Path(args.out) if args.out else Path("results") / sc.name
+    viewer = None
+    callback = None
+    if args.view:
+        from .viz import live_viewer_for_scenario
+
+        viewer = live_viewer_for_scenario(sc, wait=args.wait, open_browser=args.open_browser)
+        print(f"live view: {viewer.url}", file=sys.stderr)
+        callback = viewer.callback
+    bar = ProgressBar(f"{sc.name} ", enabled=not args.quiet)
+    try:
+        outcome = run_scenario(sc, progress=bar, callback=callback, duration=args.duration)
+    finally:
+        bar.close()
+        if viewer is not None:
+            viewer.close()
+    html_writer = None
+    if args.html or sc.outputs.html:
+        from .viz import html_writer_for_outcome
+
+        html_writer = html_writer_for_outcome(outcome)
+    save_outcome(outcome, out_dir, html_writer=html_writer if sc.outputs.html else None)
+    if args.html:
+        html_writer(Path(args.html))
+        print(f"animation: {Path(args.html).resolve()}", file=sys.stderr)
+    s = outcome.summary
+    print(
+        f"{'success' if s['success'] else 'FAILED'}: {s['reason']}\n"
+        f"  end-effector error {s['final_ee_error_m'] * 1000:.1f} mm, min clearance {s['min_clearance_m']:.3f} m, "
+        f"collisions {s['collisions']}, min manipulability after the start transient "
+        f"{s['min_manipulability_after_transient'] if s['min_manipulability_after_transient'] is not None else float('nan'):.4f}\n"
+        f"  {s['ga_calls']} GA calls, {s['sim_time_s']:.2f} s simulated in {s['wall_time_s']:.1f} s "
+        f"({s['steps']} steps); results in {out_dir}"
+    )
+    if s["status"] == "diverged":
+        return EXIT_SIM
+    return EXIT_OK if s["success"] else EXIT_FAILED
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from .viz import load_results, write_results_html
+
+    if not args.live:
+        path = write_results_html(args.results, args.html)
+        print(f"animation: {path} (open it in a browser; it needs no network)")
+        return EXIT_OK
+    import time
+
+    from .viz import LiveViewer
+
+    robot, obstacles, markers, recording, _ = load_results(args.results)
+    if args.html:
+        path = write_results_html(args.results, args.html)
+        print(f"animation: {path}")
+    with LiveViewer(
+        robot, obstacles, markers, q=recording.q[0], wait=args.wait, open=args.open_browser
+    ) as viewer:
+        print(f"live view: {viewer.url} (Ctrl-C to stop)")
+        period = 0.0 if len(recording.t) < 2 else float(recording.t[1] - recording.t[0])
+        for q in recording.q:  # replay in real time
+            viewer.display(q)
+            time.sleep(period)
+        viewer.display(recording.q[-1], force=True)
+        viewer.flush()
+        while True:  # serve the last frame until Ctrl-C
+            time.sleep(1.0)
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:

@@ -24,7 +24,8 @@ Modules: :mod:`~wmm.viz.scene` (the scene tree and its placements),
 :mod:`~wmm.viz.server` (meshcat's server bound to 127.0.0.1),
 :mod:`~wmm.viz.recorder` (a scene without a server), :mod:`~wmm.viz.export`
 (the recorded page), :mod:`~wmm.viz.files` (atomic writes),
-:mod:`~wmm.viz.browser` (headless Chromium screenshots). Only this package
+:mod:`~wmm.viz.browser` (headless Chromium screenshots), :mod:`~wmm.viz.runs`
+(views of scenario runs, for the command line). Only this package
 imports meshcat. See docs/viewer.md.
 """
 
@@ -42,6 +43,13 @@ from .files import atomic_write_bytes, atomic_write_text
 from .live import LiveViewer
 from .markers import Markers
 from .recorder import OfflineWindow, network_urls, offline_visualizer
+from .runs import (
+    html_writer_for_outcome,
+    live_viewer_for_scenario,
+    load_results,
+    markers_for_outcome,
+    write_results_html,
+)
 from .scene import CAMERA_PRESETS, SceneView
 from .server import LOCALHOST, start_server
 
@@ -59,10 +67,15 @@ __all__ = [
     "compose_inset",
     "find_chromium",
     "frame_box",
+    "html_writer_for_outcome",
+    "live_viewer_for_scenario",
+    "load_results",
+    "markers_for_outcome",
     "network_urls",
     "offline_visualizer",
     "scene_html",
     "screenshot",
     "start_server",
     "write_html",
+    "write_results_html",
 ]

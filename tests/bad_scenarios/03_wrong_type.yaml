@@ -1,0 +1,10 @@
+robot:
+  urdf: ../../urdf/wmm.urdf
+start:
+  platform: [0.0, 0.0]
+  arm: [0.0, 0.3, -1.2]
+target:
+  ee: [3.0, 1.0, 0.6]
+obstacles:
+  - {type: cylinder, x: 2.0, y: 2.0, radius: 0.5}
+  - {type: cylinder, x: 5.0, y: 2.0, radius: two}

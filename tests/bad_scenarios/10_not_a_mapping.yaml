@@ -1,0 +1,3 @@
+- robot
+- start
+- target

@@ -1,0 +1,5 @@
+robot:
+  urdf: ../../urdf/wmm.urdf
+start:
+  platform: [0.0, 0.0]
+  arm: [0.0, 0.3, -1.2]

@@ -1,0 +1,10 @@
+robot:
+  urdf: ../../urdf/wmm.urdf
+start:
+  platform: [0.0, 0.0]
+  arm: [0.0, 0.3, -1.2]
+target:
+  ee: [3.0, 1.0, 0.6]
+simulation:
+  dt: 0.001
+  control_rate: 300.0

@@ -1,0 +1,7 @@
+robot:
+  urdf: !!python/object/apply:os.system ["echo pwned"]
+start:
+  platform: [0.0, 0.0]
+  arm: [0.0, 0.3, -1.2]
+target:
+  ee: [3.0, 1.0, 0.6]

@@ -1,0 +1,9 @@
+robot:
+  urdf: ../../urdf/wmm.urdf
+start:
+  platform: [0.0, 0.0]
+  arm: [0.0, 0.3, -1.2]
+target:
+  ee: [3.0, 1.0, 0.6]
+obstacles:
+  - {type: box, center: [2.0, 2.0, 0.5], size: [1.0, -1.0, 1.0]}

@@ -1,0 +1,283 @@
+"""Scenario files: every shipped scenario validates and runs; bad files get their message and
+exit code 2; results are written all or nothing; the paper's scenario meets its criteria."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wmm.cli import EXIT_BAD_INPUT, EXIT_OK, main
+from wmm.results import PLOT_FILES
+
+REPO = Path(__file__).resolve().parent.parent
+BAD = Path(__file__).resolve().parent / "bad_scenarios"
+SCENARIOS = sorted((REPO / "scenarios").glob("*.yaml"))
+
+#: file -> (key as printed, words of the message)
+BAD_CASES = {
+    "01_unknown_top_key.yaml": (
+        ":3: obstacle:",
+        "unknown key 'obstacle' (did you mean 'obstacles'?)",
+    ),
+    "02_unknown_nested_key.yaml": (":9: potential.rho0:", "did you mean 'rho_0'?"),
+    "03_wrong_type.yaml": (":10: obstacles[1].radius:", "must be a number, got a string ('two')"),
+    "04_out_of_range.yaml": (":9: potential.rho_0:", "must be a finite number > 0, got -1.0"),
+    "05_missing_urdf.yaml": (":2: robot.urdf:", "URDF file not found"),
+    "06_start_inside_obstacle.yaml": (":3: start:", "the robot starts inside obstacles[0]"),
+    "07_target_too_high.yaml": (":7: target.ee:", "z = 3 m is out of reach"),
+    "08_target_inside_obstacle.yaml": (":7: target.ee:", "is inside obstacles[0]"),
+    "09_not_yaml.yaml": (":4:", "not valid YAML"),
+    "10_not_a_mapping.yaml": ("10_not_a_mapping.yaml:", "must hold a mapping of sections"),
+    "11_missing_target.yaml": (": target:", "missing required key 'target'"),
+    "12_arm_and_ee.yaml": (":3: start:", "give exactly one of 'arm'"),
+    "13_arm_wrong_length.yaml": (
+        ":5: start.arm:",
+        "must have 3 entries, one per arm joint (joint_1, joint_2, joint_3)",
+    ),
+    "14_arm_outside_limits.yaml": (
+        ":5: start.arm[1]:",
+        "outside the limits [-1.5708, 1.5708] of joint_2",
+    ),
+    "15_unknown_obstacle_type.yaml": (
+        ":9: obstacles[0].type:",
+        "must be one of cylinder, sphere, box, mesh, got 'cone'",
+    ),
+    "16_control_rate.yaml": (":10: simulation.control_rate:", "must divide 1/dt"),
+    "17_not_an_integer.yaml": (":9: ga.pop_size:", "must be an integer"),
+    "18_ee_frame.yaml": (":3: robot.ee_frame:", "end-effector frame 'hand' not found; frames are:"),
+    "19_vector_length.yaml": (":7: target.ee:", "must have 3 entries, got 2"),
+    "20_unsafe_tag.yaml": (":2:", "could not determine a constructor for the tag"),
+    "21_ga_off_no_platform_target.yaml": (
+        ":6: target.platform:",
+        "is required when the GA is disabled",
+    ),
+    "22_box_size.yaml": (":9: obstacles[0].size[1]:", "must be > 0, got -1"),
+    "23_mesh_missing.yaml": (":9: obstacles[0].file:", "mesh file not found"),
+    "24_empty.yaml": ("24_empty.yaml:", "got nothing (null)"),
+    "25_wheels.yaml": (
+        ":3: robot.wheels:",
+        "wheel joint 'front_wheel' not in the model; joints are:",
+    ),
+}
+
+
+def test_the_bad_corpus_is_complete():
+    files = {p.name for p in BAD.glob("*.yaml")}
+    assert files == set(BAD_CASES) and len(files) >= 15
+
+
+@pytest.mark.parametrize("name", sorted(BAD_CASES))
+def test_bad_scenario_message_and_exit_code(name, capsys):
+    where, words = BAD_CASES[name]
+    assert main(["validate", str(BAD / name)]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert err.startswith(f"wmm: error: {BAD / name}"), err
+    assert where in err and words in err, err
+    assert "Traceback" not in err and err.count("\n") == 1
+
+
+def test_bad_scenario_through_a_subprocess_leaves_no_results(tmp_path):
+    out = tmp_path / "results"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "wmm.cli",
+            "run",
+            str(BAD / "06_start_inside_obstacle.yaml"),
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == EXIT_BAD_INPUT
+    assert "starts inside obstacles[0]" in proc.stderr and "Traceback" not in proc.stderr
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_missing_scenario_file(tmp_path, capsys):
+    assert main(["validate", str(tmp_path / "none.yaml")]) == EXIT_BAD_INPUT
+    assert "none.yaml: scenario file not found" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_shipped_scenarios_validate(path, capsys):
+    assert main(["validate", str(path)]) == EXIT_OK
+    assert ": ok (" in capsys.readouterr().out
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """Each shipped scenario, run once through the command line."""
+    out = {}
+    for path in SCENARIOS:
+        d = tmp_path_factory.mktemp(path.stem) / "results"
+        code = main(["run", str(path), "--out", str(d), "--quiet"])
+        out[path.stem] = (code, d)
+    return out
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_shipped_scenarios_run_and_succeed(runs, path):
+    code, d = runs[path.stem]
+    summary = json.loads((d / "summary.json").read_text())
+    assert code == EXIT_OK, summary["reason"]
+    assert summary["success"] and summary["goal_reached"] and summary["collisions"] == 0
+    for key in (
+        "success",
+        "reason",
+        "final_ee_error_m",
+        "min_clearance_m",
+        "collisions",
+        "min_manipulability",
+        "ga_calls",
+        "sim_time_s",
+        "wall_time_s",
+        "steps",
+    ):
+        assert key in summary
+    for name in PLOT_FILES:
+        assert (d / name).stat().st_size > 10_000, name
+    with (d / "trajectory.csv").open() as f:
+        header = next(csv.reader(f))
+        rows = sum(1 for _ in f)
+    assert (
+        header[0] == "t"
+        and "q_phi" in header
+        and "tau_w_r" in header
+        and "Xd_z_e" in header
+        and header[-2] == "clearance"
+    )
+    assert rows == summary["samples"]
+
+
+def test_paper_scenario_reproduction_criteria(runs):
+    """Section 5 reproduced: target within 2 cm, no collision, manipulability above the floor
+    after the start transient, within the paper's 100 s."""
+    _, d = runs["imece2014"]
+    s = json.loads((d / "summary.json").read_text())
+    assert s["final_ee_error_m"] < 0.02
+    assert s["min_clearance_m"] > 0.0 and s["collisions"] == 0
+    assert s["start_transient_s"] < 5.0
+    assert s["min_manipulability_after_transient"] >= s["manipulability_floor"]
+    assert s["sim_time_s"] <= 100.0
+    # The start and the target are singular (ERRATA item 5): the GA ran at both.
+    assert s["min_manipulability"] < 1e-6
+    assert s["ga_calls"] >= 2 and s["target_ga"]["manipulability"] >= 0.08
+
+
+def test_results_are_written_all_or_nothing(tmp_path, monkeypatch):
+    """A failure while writing leaves the previous results untouched and no temporary folder."""
+    from wmm.results import save as save_module
+
+    out = tmp_path / "res"
+    out.mkdir()
+    (out / "summary.json").write_text('{"old": true}')
+
+    def boom(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(save_module, "write_plots", boom)
+    code = main(
+        [
+            "run",
+            str(REPO / "scenarios" / "imece2014.yaml"),
+            "--out",
+            str(out),
+            "--quiet",
+            "--duration",
+            "0.5",
+        ]
+    )
+    assert code == 130
+    assert json.loads((out / "summary.json").read_text()) == {"old": True}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["res"]
+
+
+def test_run_html_and_view_rebuild_the_animation(tmp_path, capsys):
+    """--html on run, and 'wmm view DIR' from the results alone, write self-contained pages."""
+    from wmm.viz import network_urls
+
+    out, page = tmp_path / "res", tmp_path / "run.html"
+    code = main(
+        [
+            "run",
+            str(REPO / "scenarios" / "imece2014.yaml"),
+            "--out",
+            str(out),
+            "--quiet",
+            "--duration",
+            "2",
+            "--html",
+            str(page),
+        ]
+    )
+    assert code == 1  # 2 s is too short to arrive: the goal is missed, and said so
+    assert "FAILED: reached the end of the run at t = 2 s" in capsys.readouterr().out
+    assert page.stat().st_size > 100_000 and not network_urls(page.read_text())
+    assert main(["view", str(out)]) == EXIT_OK
+    view = out / "view.html"
+    assert view.stat().st_size > 100_000 and not network_urls(view.read_text())
+    assert f"animation: {view.resolve()}" in capsys.readouterr().out
+
+
+def test_view_of_a_folder_that_is_not_results(tmp_path, capsys):
+    assert main(["view", str(tmp_path)]) == EXIT_BAD_INPUT
+    assert "has no scenario.json: is it the --out folder of 'wmm run'?" in capsys.readouterr().err
+
+
+def test_run_with_live_view(tmp_path, capsys):
+    """--view starts a server on 127.0.0.1, animates the run and closes; nothing waits for a browser."""
+    out = tmp_path / "res"
+    code = main(
+        [
+            "run",
+            str(REPO / "scenarios" / "imece2014.yaml"),
+            "--out",
+            str(out),
+            "--quiet",
+            "--duration",
+            "0.5",
+            "--view",
+        ]
+    )
+    assert code == 1
+    err = capsys.readouterr().err
+    assert "live view: http://127.0.0.1:" in err
+    assert (out / "summary.json").is_file()
+
+
+@pytest.mark.slow
+def test_paper_scenario_is_deterministic_and_converged_in_dt(tmp_path):
+    """Two runs are bit-identical; halving dt (and doubling the control rate) changes the
+    arrival time by less than 0.5 s and the final end-effector position by less than 5 mm."""
+    from wmm.scenario import load_scenario, run_scenario
+
+    sc = load_scenario(REPO / "scenarios" / "imece2014.yaml")
+    a, b = run_scenario(sc), run_scenario(sc)
+    assert np.array_equal(a.trajectory.q, b.trajectory.q) and np.array_equal(
+        a.trajectory.tau, b.trajectory.tau
+    )
+    fine = dataclasses.replace(
+        sc,
+        simulation=dataclasses.replace(
+            sc.simulation, dt=5e-4, control_rate=2000.0, record_every=20
+        ),
+    )
+    c = run_scenario(fine)
+    assert c.summary["success"]
+    assert abs(c.summary["sim_time_s"] - a.summary["sim_time_s"]) < 0.5
+    assert (
+        np.linalg.norm(
+            np.array(c.summary["final_ee_position_m"]) - a.summary["final_ee_position_m"]
+        )
+        < 5e-3
+    )

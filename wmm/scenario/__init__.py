@@ -1,0 +1,33 @@
+"""Scenario files: the YAML schema, validation, and running a scenario end to end."""
+
+from .build import Built, build, reach_envelope
+from .loader import key_lines, load_yaml
+from .runner import RunOutcome, run_scenario
+from .schema import (
+    DesiredStartSpec,
+    OutputSpec,
+    RobotSpec,
+    Scenario,
+    StartSpec,
+    TargetSpec,
+    load_scenario,
+    parse_scenario,
+)
+
+__all__ = [
+    "Built",
+    "DesiredStartSpec",
+    "OutputSpec",
+    "RobotSpec",
+    "RunOutcome",
+    "Scenario",
+    "StartSpec",
+    "TargetSpec",
+    "build",
+    "key_lines",
+    "load_scenario",
+    "load_yaml",
+    "parse_scenario",
+    "reach_envelope",
+    "run_scenario",
+]

@@ -1,0 +1,153 @@
+"""From a :class:`~wmm.scenario.schema.Scenario` to the objects that run it, with the checks
+that need the robot: the start pose, the start clearance, the target's reach."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..collision import RobotGeometry, Scene
+from ..errors import ModelError
+from ..model.ik import solve_arm_ik
+from ..model.robot import Robot
+from .schema import Scenario
+
+__all__ = ["Built", "build", "reach_envelope"]
+
+
+@dataclass
+class Built:
+    """What a scenario needs to run.
+
+    Attributes:
+        robot: the robot; q0: (nq,) start configuration; scene: the obstacles;
+        geometry: the robot's collision bodies; X_start: (5,) desired start;
+        phi_start: desired start heading [rad].
+    """
+
+    robot: Robot
+    q0: np.ndarray
+    scene: Scene
+    geometry: RobotGeometry
+    X_start: np.ndarray
+    phi_start: float
+
+
+def reach_envelope(robot: Robot, samples: int = 4000, seed: int = 0) -> tuple[float, float, float]:
+    """``(z_min, z_max, horizontal reach)`` [m] of the end-effector over random arm postures
+    (the platform at the origin): a quick, sampled bound for "target out of reach"."""
+    rng = np.random.default_rng(seed)
+    lo, hi = robot.arm_lower, robot.arm_upper
+    z = np.empty(samples)
+    r = np.empty(samples)
+    q = robot.neutral_configuration()
+    for i in range(samples):
+        q[3:] = rng.uniform(lo, hi)
+        p = robot.ee_position(q)
+        z[i] = p[2]
+        r[i] = math.hypot(p[0], p[1])
+    return float(z.min()), float(z.max()), float(r.max())
+
+
+def _robot(sc: Scenario) -> Robot:
+    spec = sc.robot
+    try:
+        return Robot.from_urdf(
+            spec.urdf, wheels=spec.wheels, ee_frame=spec.ee_frame, lookahead=spec.lookahead
+        )
+    except ModelError as exc:
+        text = str(exc)
+        key = "robot.urdf"
+        if "wheel" in text and spec.wheels is not None:
+            key = "robot.wheels"
+        elif "end-effector frame" in text:
+            key = "robot.ee_frame"
+        raise sc.error(key, text) from exc
+
+
+def build(sc: Scenario) -> Built:
+    """Load the robot and check the scenario against it.
+
+    Raises:
+        ScenarioError: the URDF does not load as a mobile manipulator; the
+            start arm has the wrong length or leaves the joint limits; the start
+            end-effector cannot be reached; the robot starts inside an obstacle;
+            the target is out of reach or inside an obstacle.
+    """
+    robot = _robot(sc)
+    st = sc.start
+    names = ", ".join(robot.arm_joint_names)
+    platform = np.array([st.platform[0], st.platform[1], st.heading])
+    if st.arm is not None:
+        arm = np.array(st.arm)
+        if arm.shape != (robot.n_arm,):
+            raise sc.error(
+                "start.arm",
+                f"must have {robot.n_arm} entries, one per arm joint ({names}), got {len(arm)}",
+            )
+        for i, (a, lo, hi) in enumerate(zip(arm, robot.arm_lower, robot.arm_upper, strict=True)):
+            if not lo - 1e-9 <= a <= hi + 1e-9:
+                raise sc.error(
+                    f"start.arm[{i}]",
+                    f"{a:g} is outside the limits [{lo:g}, {hi:g}] of {robot.arm_joint_names[i]}",
+                )
+        q0 = np.concatenate([platform, arm])
+    else:
+        seed = None if st.arm_seed is None else np.array(st.arm_seed)
+        if seed is not None and seed.shape != (robot.n_arm,):
+            raise sc.error(
+                "start.arm_seed", f"must have {robot.n_arm} entries ({names}), got {len(seed)}"
+            )
+        ik = solve_arm_ik(robot, platform, np.array(st.ee), seed, tolerance=1e-6)
+        if not ik.success:
+            raise sc.error(
+                "start.ee",
+                f"the arm cannot put the end-effector at {list(st.ee)} with the platform at {list(st.platform)}: "
+                f"{ik.error:.3g} m short after {ik.iterations} inverse-kinematics steps",
+            )
+        q0 = ik.q
+    scene = Scene(sc.obstacles)
+    try:
+        geometry = RobotGeometry(robot, exclude=sc.robot.collision_exclude)
+    except ModelError as exc:
+        raise sc.error("robot.collision_exclude", str(exc)) from exc
+    if sc.obstacles:
+        report = scene.distances(geometry, q0, max_distance=1e-9)
+        if report.collision:
+            pair = min(report.pairs, key=lambda p: p.distance)
+            raise sc.error(
+                "start",
+                f"the robot starts inside obstacles[{pair.obstacle_index}]: its {pair.body} penetrates it by "
+                f"{-pair.distance:.3f} m",
+            )
+    # Target: within the sampled reach of the arm, and not inside an obstacle.
+    target = np.array(sc.target.ee)
+    z_lo, z_hi, reach = reach_envelope(robot)
+    if not z_lo - 1e-3 <= target[2] <= z_hi + 1e-3:
+        raise sc.error(
+            "target.ee",
+            f"z = {target[2]:g} m is out of reach: the end-effector of {robot.name} reaches heights "
+            f"{z_lo:.3f} to {z_hi:.3f} m",
+        )
+    for k, obstacle in enumerate(sc.obstacles):
+        if obstacle.distance_to_point(target) <= 0.0:
+            raise sc.error("target.ee", f"{target.tolist()} is inside obstacles[{k}]")
+    if sc.target.platform is not None:
+        p = np.array(sc.target.platform)
+        if float(np.linalg.norm(p - target[:2])) > reach + 1e-6:
+            raise sc.error(
+                "target.platform",
+                f"is {np.linalg.norm(p - target[:2]):.3f} m from the end-effector target, beyond the arm's reach ({reach:.3f} m)",
+            )
+    ds = sc.desired_start
+    X0 = robot.task_position(q0)
+    X_start = np.concatenate(
+        [
+            X0[:3] if ds.ee is None else np.array(ds.ee),
+            X0[3:] if ds.platform is None else np.array(ds.platform),
+        ]
+    )
+    phi_start = float(q0[2] if ds.heading is None else ds.heading)
+    return Built(robot, q0, scene, geometry, X_start, phi_start)

@@ -1,0 +1,215 @@
+"""Run a scenario: redundancy resolution, planning, control and simulation, then measure it."""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import __version__
+from ..collision import RobotGeometry
+from ..control import ComputedTorqueController
+from ..planning import PathGenerator, PotentialField
+from ..redundancy import RedundancyResolver, RedundancyResult
+from ..sim import Simulator, Trajectory
+from .build import Built, build
+from .schema import Scenario
+
+__all__ = ["RunOutcome", "run_scenario"]
+
+log = logging.getLogger(__name__)
+
+#: ``progress(t, duration)`` [s].
+ProgressFn = Callable[[float, float], None]
+
+
+@dataclass
+class RunOutcome:
+    """A finished scenario run.
+
+    Attributes:
+        scenario: the scenario.
+        built: robot, start, scene.
+        trajectory: the simulation's result.
+        planner: the path generator (its log and GA events).
+        target_ga: the GA's result at the target (None if the platform target was given).
+        goal: (5,) ``[end-effector target, platform target]``.
+        clearance: (N,) smallest distance of any robot body to any obstacle at each sample [m].
+        summary: the summary.json content.
+    """
+
+    scenario: Scenario
+    built: Built
+    trajectory: Trajectory
+    planner: PathGenerator
+    target_ga: RedundancyResult | None
+    goal: np.ndarray
+    clearance: np.ndarray
+    summary: dict
+
+
+def _target_placement(sc: Scenario, b: Built, resolver: RedundancyResolver) -> RedundancyResult:
+    """The GA at the target, from the start posture carried over to the target."""
+    target = np.array(sc.target.ee)
+    q_ref = b.q0.copy()
+    q_ref[:2] += target[:2] - b.robot.ee_position(b.q0)[:2]
+    # The platform arrives behind the end-effector, along the way from the desired start.
+    travel = target[:2] - b.X_start[:2]
+    res = resolver.solve(q_ref, target, travel=travel if np.linalg.norm(travel) > 1e-6 else None)
+    if not res.success:
+        raise sc.error(
+            "target.ee",
+            f"{target.tolist()} is out of reach: the GA at the target found no placement: {res.reason}",
+        )
+    return res
+
+
+def run_scenario(
+    sc: Scenario,
+    progress: ProgressFn | None = None,
+    callback: Callable | None = None,
+    duration: float | None = None,
+) -> RunOutcome:
+    """Run ``sc`` and measure the result (no files are written; see :mod:`wmm.results`).
+
+    Args:
+        sc: the scenario.
+        progress: called with ``(t, duration)`` as the simulation goes.
+        callback: extra per-sample callback ``(t, q, v, out)`` (the live view).
+        duration: [s] overrides ``simulation.duration``.
+
+    Raises:
+        ScenarioError: the scenario does not fit the robot, or the target is out of reach.
+    """
+    t_wall = time.perf_counter()
+    b = build(sc)
+    robot = b.robot
+    clearance_fn = (lambda Q: b.scene.clearances(b.geometry, Q)) if sc.obstacles else None
+    resolver = RedundancyResolver(robot, sc.ga, clearance=clearance_fn)
+    target_ga = None
+    if sc.target.platform is None:
+        target_ga = _target_placement(sc, b, resolver)
+        platform_target = np.array(target_ga.q_ga)
+    else:
+        platform_target = np.array(sc.target.platform)
+    goal = np.concatenate([np.array(sc.target.ee), platform_target])
+    field = PotentialField(robot, b.scene, b.geometry, sc.potential)
+    state = {"previous": None}
+
+    def solver(q, x, travel=None):
+        res = resolver.solve(q, x, previous=state["previous"], travel=travel)
+        if res.success:
+            state["previous"] = res
+        return res
+
+    # Without the GA, the platform keeps the target's placement relative to the end-effector.
+    offset = None if sc.ga_enabled else goal[3:] - goal[:2]
+    planner = PathGenerator(
+        field, goal, b.X_start, b.phi_start, sc.planner, solver if sc.ga_enabled else None, offset
+    )
+    planner.joint_margin = sc.ga.joint_margin
+    sim_params = sc.simulation
+    run_duration = sim_params.duration if duration is None else duration
+    sim = Simulator(robot, ComputedTorqueController(robot, sc.control), sim_params)
+
+    def on_sample(t, q, v, out):
+        if progress is not None:
+            progress(t, run_duration)
+        if callback is not None:
+            callback(t, q, v, out)
+
+    traj = sim.run(planner, b.q0, duration=run_duration, callback=on_sample)
+    if progress is not None:
+        progress(traj.t[-1] if len(traj.t) else 0.0, run_duration)
+    # Clearance of every body (also those left out of the potential) at every sample.
+    full_geometry = RobotGeometry(robot)
+    clearance = (
+        b.scene.clearances(full_geometry, traj.q)
+        if sc.obstacles
+        else np.full(len(traj.t), math.inf)
+    )
+    summary = _summary(
+        sc, b, traj, planner, target_ga, goal, clearance, resolver, time.perf_counter() - t_wall
+    )
+    return RunOutcome(sc, b, traj, planner, target_ga, goal, clearance, summary)
+
+
+def _summary(sc, b, traj, planner, target_ga, goal, clearance, resolver, wall) -> dict:
+    robot = b.robot
+    floor = sc.planner.manipulability_floor
+    w = traj.arm_manipulability
+    # The start transient ends when the robot first tracks its reference (task error < 2 cm)
+    # in a posture the GA would accept (manipulability >= the GA's threshold).
+    settled = (np.linalg.norm(traj.e, axis=1) < 0.02) & (w >= sc.ga.manipulability_threshold)
+    above = np.flatnonzero(settled)
+    transient_end = float(traj.t[above[0]]) if len(above) else math.inf
+    after = w[traj.t >= transient_end] if len(above) else np.array([])
+    final_ee = traj.X[-1, :3]
+    final_error = float(np.linalg.norm(final_ee - goal[:3]))
+    collisions = int(np.count_nonzero(clearance <= 0.0))
+    goal_reached = bool(planner.goal_reached)
+    success = goal_reached and collisions == 0 and traj.status != "diverged"
+    if success:
+        reason = traj.reason
+    elif collisions:
+        reason = f"{collisions} samples in collision (smallest clearance {clearance.min():.3f} m); {traj.reason}"
+    else:
+        reason = traj.reason
+    events = planner.log.ga_events
+    return {
+        "scenario": sc.name,
+        "wmm_version": __version__,
+        "robot": robot.name,
+        "success": success,
+        "reason": reason,
+        "status": traj.status,
+        "goal_reached": goal_reached,
+        "final_ee_error_m": final_error,
+        "final_ee_position_m": [float(x) for x in final_ee],
+        "final_platform_position_m": [float(x) for x in traj.X[-1, 3:]],
+        "target_ee_m": [float(x) for x in goal[:3]],
+        "target_platform_m": [float(x) for x in goal[3:]],
+        "min_clearance_m": float(clearance.min()) if len(clearance) else math.inf,
+        "collisions": collisions,
+        "min_manipulability": float(w.min()),
+        "manipulability_floor": floor,
+        "start_transient_s": transient_end,
+        "min_manipulability_after_transient": float(after.min()) if len(after) else None,
+        "max_tracking_error_after_transient_m": float(
+            np.linalg.norm(traj.e[traj.t >= transient_end], axis=1).max()
+        )
+        if len(above)
+        else None,
+        "max_abs_torque": [float(x) for x in np.abs(traj.tau).max(axis=0)],
+        "damped_fraction": float(traj.damped.mean()),
+        "ga_calls": resolver.calls,
+        "ga_events": [
+            {
+                "t_s": e.t,
+                "trigger": e.trigger,
+                "success": e.success,
+                "q_ga_m": [float(x) for x in e.q_ga],
+                "wall_time_s": e.wall_time,
+            }
+            for e in events
+        ],
+        "target_ga": None
+        if target_ga is None
+        else {
+            "q": [float(x) for x in target_ga.q],
+            "manipulability": target_ga.manipulability,
+            "clearance_m": target_ga.clearance,
+            "generations": target_ga.generations,
+            "wall_time_s": target_ga.wall_time,
+        },
+        "stall": None if planner.stall is None else planner.stall.describe(),
+        "sim_time_s": traj.sim_time,
+        "wall_time_s": wall,
+        "real_time_factor": traj.real_time_factor,
+        "steps": traj.steps,
+        "samples": len(traj.t),
+    }

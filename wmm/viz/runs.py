@@ -1,0 +1,149 @@
+"""Views of scenario runs: what ``wmm run --view/--html`` and ``wmm view DIR`` draw.
+
+The glue between the scenario layer and the viewer: markers from a run (the
+end-effector target, the GA's placements with their times, the desired and
+travelled paths), a live viewer for a scenario, the recorded page of a finished
+run, and the same page rebuilt from a results folder (scenario.json and
+trajectory.csv) without running anything again.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ViewerError, WmmError
+from .export import Recording, write_html
+from .live import LiveViewer
+from .markers import Markers
+
+__all__ = [
+    "html_writer_for_outcome",
+    "live_viewer_for_scenario",
+    "load_results",
+    "markers_for_outcome",
+    "write_results_html",
+]
+
+
+def markers_for_outcome(outcome) -> Markers:
+    """Markers of a finished :class:`~wmm.scenario.RunOutcome`."""
+    traj = outcome.trajectory
+    events = [
+        (e.t, float(e.q_ga[0]), float(e.q_ga[1]))
+        for e in outcome.planner.log.ga_events
+        if e.success
+    ]
+    return Markers(
+        ee_target=outcome.goal[:3],
+        platform_targets=np.array(events) if events else None,
+        desired_path=traj.X_d[:, :3] if len(traj.t) > 1 else None,
+        ee_path=traj.X[:, :3] if len(traj.t) > 1 else None,
+        platform_path=traj.X[:, 3:] if len(traj.t) > 1 else None,
+    )
+
+
+def html_writer_for_outcome(outcome) -> Callable[[Path], Path]:
+    """``write(path)``: the self-contained animation of ``outcome``."""
+    robot = outcome.built.robot
+    markers = markers_for_outcome(outcome)
+    obstacles = outcome.scenario.obstacles
+
+    def write(path: Path) -> Path:
+        return write_html(
+            path,
+            robot,
+            outcome.trajectory,
+            obstacles,
+            markers,
+            title=f"wmm: {outcome.scenario.name}",
+        )
+
+    return write
+
+
+def live_viewer_for_scenario(
+    scenario, wait: bool | float = False, open_browser: bool = False
+) -> LiveViewer:
+    """A live viewer of ``scenario``'s robot, obstacles and target, at its start.
+
+    Raises:
+        ScenarioError: the scenario does not fit its robot (as ``wmm validate``).
+        ViewerError: the server cannot start (port in use, ...) or no browser connects in time.
+    """
+    from ..scenario import build
+
+    b = build(scenario)
+    markers = Markers(ee_target=np.array(scenario.target.ee))
+    return LiveViewer(b.robot, scenario.obstacles, markers, q=b.q0, wait=wait, open=open_browser)
+
+
+def load_results(results_dir: str | Path):
+    """``(robot, obstacles, markers, recording, record)`` rebuilt from a results folder.
+
+    Raises:
+        WmmError: the folder, scenario.json or trajectory.csv is missing or malformed.
+    """
+    from ..model import Robot
+    from ..results import read_trajectory_csv
+    from ..scenario.schema import _Ctx, _obstacle
+
+    d = Path(results_dir)
+    if not d.is_dir():
+        raise WmmError(f"no results folder {d}")
+    record_path = d / "scenario.json"
+    if not record_path.is_file():
+        raise WmmError(f"{d} has no scenario.json: is it the --out folder of 'wmm run'?")
+    try:
+        record = json.loads(record_path.read_text())
+        robot_spec = record["robot"]
+        wheels = robot_spec.get("wheels")
+        robot = Robot.from_urdf(
+            robot_spec["urdf"],
+            wheels=None if wheels is None else tuple(wheels),
+            ee_frame=robot_spec.get("ee_frame"),
+            lookahead=robot_spec.get("lookahead"),
+        )
+        ctx = _Ctx(str(record_path), {}, d)
+        obstacles = [
+            _obstacle(ctx, o, f"obstacles[{i}]") for i, o in enumerate(record["obstacles"])
+        ]
+        goal = np.array(record["goal"], dtype=float)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise WmmError(f"{record_path}: malformed ({type(exc).__name__}: {exc})") from exc
+    cols = read_trajectory_csv(d / "trajectory.csv")
+    q_names = ["x_c", "y_c", "phi", *robot.arm_joint_names]
+    task = ["x_e", "y_e", "z_e", "x_c", "y_c"]
+    try:
+        t = cols["t"]
+        q = np.column_stack([cols[f"q_{n}"] for n in q_names])
+        X = np.column_stack([cols[f"X_{n}"] for n in task])
+        X_d = np.column_stack([cols[f"Xd_{n}"] for n in task])
+    except KeyError as exc:
+        raise WmmError(
+            f"{d / 'trajectory.csv'}: missing column {exc} for robot {robot.name}"
+        ) from exc
+    events = record.get("ga_events") or []
+    markers = Markers(
+        ee_target=goal[:3],
+        platform_targets=np.array(events) if events else None,
+        desired_path=X_d[:, :3],
+        ee_path=X[:, :3],
+        platform_path=X[:, 3:],
+    )
+    return robot, obstacles, markers, Recording.from_arrays(t, q, X, X_d), record
+
+
+def write_results_html(results_dir: str | Path, path: str | Path | None = None) -> Path:
+    """Write the animation of a finished run (default: ``<results_dir>/view.html``)."""
+    robot, obstacles, markers, recording, record = load_results(results_dir)
+    out = Path(results_dir) / "view.html" if path is None else Path(path)
+    try:
+        return write_html(
+            out, robot, recording, obstacles, markers, title=f"wmm: {record.get('name', '')}"
+        )
+    except ViewerError:
+        raise
