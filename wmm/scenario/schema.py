@@ -15,8 +15,6 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ..collision import Box, Cylinder, Mesh, Obstacle, Sphere
 from ..errors import ConfigurationError, ModelError, PlanningError, ScenarioError
 from ..params import ControlParams, GAParams, PlannerParams, PotentialParams, SimParams
@@ -475,7 +473,3 @@ def load_scenario(path: str | Path) -> Scenario:
     data, lines = load_yaml(path)
     return parse_scenario(data, path, lines)
 
-
-def as_array(x) -> np.ndarray | None:
-    """``np.array(x)`` or None."""
-    return None if x is None else np.array(x, dtype=float)

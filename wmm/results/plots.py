@@ -1,0 +1,253 @@
+"""The plots of a run, after the paper's Figs. 3-8, plus manipulability and clearance.
+
+| file | paper | shows |
+| --- | --- | --- |
+| ``fig3_joint_angles.png`` | Fig. 3 | arm joint angles [deg] over time |
+| ``fig4_base_displacement.png`` | Fig. 4 | platform position x_c, y_c over time |
+| ``fig5_path_3d.png`` | Fig. 5 | desired and travelled end-effector path in 3-D, with the obstacles |
+| ``fig6_ee_errors.png`` | Fig. 6 | end-effector position errors over time |
+| ``fig7_platform_path.png`` | Fig. 7 | desired and travelled platform path in the plane, with the obstacles |
+| ``fig8_platform_errors.png`` | Fig. 8 | platform position and heading errors over time |
+| ``manipulability.png`` | | arm manipulability and the thresholds, GA runs marked |
+| ``clearance.png`` | | smallest robot-obstacle distance and rho_0 |
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["PLOT_FILES", "PlotData", "write_plots"]
+
+PLOT_FILES = (
+    "fig3_joint_angles.png",
+    "fig4_base_displacement.png",
+    "fig5_path_3d.png",
+    "fig6_ee_errors.png",
+    "fig7_platform_path.png",
+    "fig8_platform_errors.png",
+    "manipulability.png",
+    "clearance.png",
+)
+
+
+class PlotData:
+    """What the plots need, as plain arrays (so a finished run's CSV can be plotted again).
+
+    Args:
+        t: (N,) [s]; q: (N, nq); X: (N, 5); X_d: (N, 5); arm_manipulability: (N,);
+        clearance: (N,) [m]; arm_names: joint names; obstacles: the scene's obstacles;
+        goal: (5,) targets; phi_d: (N,) desired heading [rad] or None;
+        ga_events: [(t, x, y)] temporary targets; thresholds: name -> value for the
+        manipulability plot; rho_0: [m]; title: run name.
+    """
+
+    def __init__(
+        self,
+        t,
+        q,
+        X,
+        X_d,
+        arm_manipulability,
+        clearance,
+        arm_names: Sequence[str],
+        obstacles,
+        goal,
+        phi_d=None,
+        ga_events=(),
+        thresholds=None,
+        rho_0: float = 1.0,
+        title: str = "",
+    ) -> None:
+        self.t, self.q, self.X, self.X_d = (np.asarray(a, float) for a in (t, q, X, X_d))
+        self.w = np.asarray(arm_manipulability, float)
+        self.clearance = np.asarray(clearance, float)
+        self.arm_names = list(arm_names)
+        self.obstacles = list(obstacles)
+        self.goal = np.asarray(goal, float)
+        self.phi_d = None if phi_d is None else np.asarray(phi_d, float)
+        self.ga_events = list(ga_events)
+        self.thresholds = dict(thresholds or {})
+        self.rho_0 = rho_0
+        self.title = title
+
+
+def _obstacle_2d(ax, ob, **kw):
+    import matplotlib.patches as mp
+
+    name = type(ob).__name__
+    if name == "Cylinder":
+        ax.add_patch(mp.Circle((ob.x, ob.y), ob.radius, **kw))
+    elif name == "Sphere":
+        ax.add_patch(mp.Circle(ob.center[:2], ob.radius, **kw))
+    elif name == "Box":
+        sx, sy = ob.size[0], ob.size[1]
+        c, s = np.cos(ob.yaw), np.sin(ob.yaw)
+        corners = np.array([[-sx, -sy], [sx, -sy], [sx, sy], [-sx, sy]]) / 2.0
+        pts = corners @ np.array([[c, s], [-s, c]]) + np.array(ob.center[:2])
+        ax.add_patch(mp.Polygon(pts, closed=True, **kw))
+    else:  # Mesh: its hull's footprint
+        v = np.asarray(ob.hull.vertices)[:, :2] if hasattr(ob, "hull") else None
+        if v is not None:
+            c, s = np.cos(ob.yaw), np.sin(ob.yaw)
+            v = v @ np.array([[c, s], [-s, c]]) + np.asarray(ob.position)[:2]
+            from scipy.spatial import ConvexHull
+
+            hull = ConvexHull(v)
+            ax.add_patch(mp.Polygon(v[hull.vertices], closed=True, **kw))
+
+
+def _obstacle_3d(ax, ob, color="0.6"):
+    name = type(ob).__name__
+    if name == "Cylinder":
+        th = np.linspace(0, 2 * np.pi, 40)
+        z = np.array([ob.z_min, ob.z_min + ob.height])
+        TH, Z = np.meshgrid(th, z)
+        ax.plot_surface(ob.x + ob.radius * np.cos(TH), ob.y + ob.radius * np.sin(TH), Z, color=color, alpha=0.35, linewidth=0)
+    elif name == "Sphere":
+        u, v = np.mgrid[0 : 2 * np.pi : 30j, 0 : np.pi : 15j]
+        cx, cy, cz = ob.center
+        ax.plot_surface(cx + ob.radius * np.cos(u) * np.sin(v), cy + ob.radius * np.sin(u) * np.sin(v), cz + ob.radius * np.cos(v), color=color, alpha=0.35, linewidth=0)
+    elif name == "Box":
+        sx, sy, sz = ob.size
+        c, s = np.cos(ob.yaw), np.sin(ob.yaw)
+        R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+        corners = np.array([[x, y, z] for x in (-sx / 2, sx / 2) for y in (-sy / 2, sy / 2) for z in (-sz / 2, sz / 2)])
+        pts = corners @ R.T + np.array(ob.center)
+        for i in range(8):
+            for j in range(i + 1, 8):
+                if np.count_nonzero(corners[i] != corners[j]) == 1:
+                    ax.plot(*pts[[i, j]].T, color=color, linewidth=0.8)
+
+
+def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
+    """Write :data:`PLOT_FILES` into ``out_dir``; return their paths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+
+    def save(fig, name):
+        p = Path(out_dir) / name
+        fig.tight_layout()
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        paths.append(p)
+
+    t = d.t
+    suffix = f" ({d.title})" if d.title else ""
+    # Fig. 3: joint angles.
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for i, name in enumerate(d.arm_names):
+        ax.plot(t, np.degrees(d.q[:, 3 + i]), label=name)
+    ax.set(xlabel="time [s]", ylabel="arm joint angle [deg]", title="Joint angles (Fig. 3)" + suffix)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    save(fig, PLOT_FILES[0])
+    # Fig. 4: base displacement.
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(t, d.q[:, 0], label="x_c")
+    ax.plot(t, d.q[:, 1], label="y_c")
+    ax.set(xlabel="time [s]", ylabel="platform position [m]", title="Mobile base displacement (Fig. 4)" + suffix)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    save(fig, PLOT_FILES[1])
+    # Fig. 5: 3-D path.
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection="3d")
+    for ob in d.obstacles:
+        _obstacle_3d(ax, ob)
+    ax.plot(*d.X_d[:, :3].T, "--", color="tab:blue", label="desired end-effector")
+    ax.plot(*d.X[:, :3].T, color="tab:red", label="end-effector")
+    ax.plot(d.X[:, 3], d.X[:, 4], np.zeros(len(t)), color="tab:green", label="platform")
+    ax.scatter(*d.goal[:3], color="k", marker="*", s=80, label="target")
+    ax.set(xlabel="X [m]", ylabel="Y [m]", zlabel="Z [m]", title="End-effector path and obstacles (Fig. 5)")
+    zmax = max([2.0] + [float(getattr(ob, "z_min", 0.0) + getattr(ob, "height", 0.0)) for ob in d.obstacles])
+    ax.set_zlim(0, zmax)
+    _equal_xy(ax, np.vstack([d.X[:, :2], d.X[:, 3:]]), d.obstacles)
+    span = float(np.diff(ax.get_xlim())[0])
+    ax.set_box_aspect((1.0, 1.0, min(1.0, max(0.25, 3.0 * zmax / span))))
+    ax.legend(fontsize=8)
+    save(fig, PLOT_FILES[2])
+    # Fig. 6: end-effector errors.
+    fig, ax = plt.subplots(figsize=(7, 4))
+    e = d.X_d - d.X
+    for i, n in enumerate(("x", "y", "z")):
+        ax.plot(t, e[:, i], label=f"error of {n} [m]")
+    ax.set(xlabel="time [s]", ylabel="error [m]", title="End-effector position errors (Fig. 6)" + suffix)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    save(fig, PLOT_FILES[3])
+    # Fig. 7: platform path.
+    fig, ax = plt.subplots(figsize=(7, 6))
+    for ob in d.obstacles:
+        _obstacle_2d(ax, ob, color="0.7", alpha=0.7)
+        if d.rho_0 > 0 and type(ob).__name__ == "Cylinder":
+            import matplotlib.patches as mp
+
+            ax.add_patch(mp.Circle((ob.x, ob.y), ob.radius + d.rho_0, fill=False, ls=":", color="0.5"))
+    ax.plot(d.X_d[:, 3], d.X_d[:, 4], "--", color="tab:blue", label="desired platform")
+    ax.plot(d.X[:, 3], d.X[:, 4], color="tab:green", label="platform")
+    ax.plot(d.X[:, 0], d.X[:, 1], color="tab:red", lw=0.8, alpha=0.7, label="end-effector")
+    if d.ga_events:
+        g = np.array([(x, y) for _, x, y in d.ga_events])
+        ax.scatter(g[:, 0], g[:, 1], marker="x", color="tab:purple", label="GA placements", zorder=5)
+    ax.scatter(*d.goal[:2], color="k", marker="*", s=80, label="end-effector target", zorder=5)
+    ax.scatter(*d.goal[3:], color="tab:green", marker="o", s=30, label="platform target", zorder=5)
+    ax.set(xlabel="X [m]", ylabel="Y [m]", title="Platform path and obstacles (Fig. 7)" + suffix)
+    ax.set_aspect("equal")
+    ax.autoscale()
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    save(fig, PLOT_FILES[4])
+    # Fig. 8: platform errors.
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(t, e[:, 3], label="error of x [m]")
+    ax.plot(t, e[:, 4], label="error of y [m]")
+    if d.phi_d is not None:
+        dphi = np.angle(np.exp(1j * (d.phi_d - d.q[:, 2])))
+        ax.plot(t, dphi, label="error of phi [rad]")
+    ax.set(xlabel="time [s]", ylabel="error", title="Platform errors (Fig. 8)" + suffix)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    save(fig, PLOT_FILES[5])
+    # Manipulability.
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(t, d.w, color="tab:blue", label="arm manipulability")
+    for (name, value), ls in zip(d.thresholds.items(), ("--", ":", "-."), strict=False):
+        ax.axhline(value, ls=ls, color="0.4", label=f"{name} = {value:g}")
+    for te, _, _ in d.ga_events:
+        ax.axvline(te, color="tab:purple", alpha=0.4, lw=0.8)
+    ax.set(xlabel="time [s]", ylabel="sqrt(det(J_arm J_arm^T))", title="Arm manipulability (GA runs: purple lines)" + suffix)
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    save(fig, PLOT_FILES[6])
+    # Clearance.
+    fig, ax = plt.subplots(figsize=(7, 4))
+    c = np.where(np.isfinite(d.clearance), d.clearance, np.nan)
+    ax.plot(t, c, label="smallest robot-obstacle distance")
+    ax.axhline(d.rho_0, ls="--", color="0.4", label=f"rho_0 = {d.rho_0:g} m")
+    ax.axhline(0.0, color="tab:red", lw=0.8)
+    ax.set(xlabel="time [s]", ylabel="clearance [m]", title="Clearance" + suffix)
+    finite = c[np.isfinite(c)]
+    ax.set_ylim(bottom=min(0.0, float(finite.min())) if finite.size else 0.0)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    save(fig, PLOT_FILES[7])
+    return paths
+
+
+def _equal_xy(ax, pts, obstacles):
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    for ob in obstacles:
+        c = np.array(getattr(ob, "center", (getattr(ob, "x", 0.0), getattr(ob, "y", 0.0))))[:2]
+        r = float(getattr(ob, "radius", 0.0))
+        lo, hi = np.minimum(lo, c - r), np.maximum(hi, c + r)
+    mid, half = (lo + hi) / 2, max(hi - lo) / 2 + 0.5
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)

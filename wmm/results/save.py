@@ -1,0 +1,93 @@
+"""Save a scenario run: summary.json, trajectory.csv, plots, the resolved scenario; atomically."""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from .plots import PlotData, write_plots
+from .writer import atomic_output_dir, write_json, write_trajectory_csv
+
+__all__ = ["obstacle_to_dict", "plot_data", "save_outcome", "scenario_record"]
+
+
+def obstacle_to_dict(ob) -> dict:
+    """An obstacle as the scenario file writes it."""
+    d = {"type": type(ob).__name__.lower()}
+    for f in dataclasses.fields(ob):
+        if f.init:
+            value = getattr(ob, f.name)
+            d["file" if f.name == "path" else f.name] = list(value) if isinstance(value, tuple) else value
+    return d
+
+
+def scenario_record(outcome) -> dict:
+    """scenario.json: what ``wmm view`` needs to rebuild the scene (paths resolved)."""
+    sc = outcome.scenario
+    return {
+        "name": sc.name,
+        "file": None if sc.path is None else str(Path(sc.path).resolve()),
+        "robot": {
+            "urdf": sc.robot.urdf,
+            "wheels": None if sc.robot.wheels is None else list(sc.robot.wheels),
+            "ee_frame": sc.robot.ee_frame,
+            "lookahead": sc.robot.lookahead,
+        },
+        "obstacles": [obstacle_to_dict(o) for o in sc.obstacles],
+        "goal": [float(x) for x in outcome.goal],
+        "rho_0": sc.potential.rho_0,
+        "ga_events": [[e.t, float(e.q_ga[0]), float(e.q_ga[1])] for e in outcome.planner.log.ga_events if e.success],
+    }
+
+
+def plot_data(outcome) -> PlotData:
+    """:class:`PlotData` of a finished run."""
+    traj, planner, sc = outcome.trajectory, outcome.planner, outcome.scenario
+    lg = planner.log
+    phi_d = np.interp(traj.t, np.array(lg.t), np.unwrap(np.array(lg.phi_d))) if lg.t else None
+    return PlotData(
+        traj.t,
+        traj.q,
+        traj.X,
+        traj.X_d,
+        traj.arm_manipulability,
+        outcome.clearance,
+        outcome.built.robot.arm_joint_names,
+        sc.obstacles,
+        outcome.goal,
+        phi_d,
+        [(e.t, float(e.q_ga[0]), float(e.q_ga[1])) for e in lg.ga_events if e.success],
+        {
+            "GA threshold": sc.ga.manipulability_threshold,
+            "GA trigger": sc.planner.ga_trigger,
+            "floor": sc.planner.manipulability_floor,
+        },
+        sc.potential.rho_0,
+        sc.name,
+    )
+
+
+def save_outcome(outcome, out_dir: str | Path, html_writer=None) -> Path:
+    """Write a run's results into ``out_dir`` (replacing it), all or nothing.
+
+    Args:
+        outcome: a :class:`~wmm.scenario.RunOutcome`.
+        out_dir: the results folder.
+        html_writer: ``write(path)`` for view.html, or None.
+    """
+    sc = outcome.scenario
+    with atomic_output_dir(out_dir) as tmp:
+        write_json(tmp / "summary.json", outcome.summary)
+        write_json(tmp / "scenario.json", scenario_record(outcome))
+        if sc.path is not None:
+            shutil.copyfile(sc.path, tmp / "scenario.yaml")
+        if sc.outputs.csv:
+            write_trajectory_csv(tmp / "trajectory.csv", outcome.built.robot, outcome.trajectory, outcome.clearance)
+        if sc.outputs.plots:
+            write_plots(tmp, plot_data(outcome))
+        if html_writer is not None:
+            html_writer(tmp / "view.html")
+    return Path(out_dir).resolve()

@@ -1,0 +1,156 @@
+"""Writing a run's results: all or nothing.
+
+Everything goes into a new hidden folder beside the output folder; only when
+every file is written is it renamed into place (an existing output folder is
+replaced in the same way). An interrupted or failed run leaves the previous
+results as they were and no half-written file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import json
+import math
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import WmmError
+
+__all__ = ["atomic_output_dir", "read_trajectory_csv", "trajectory_columns", "write_json", "write_trajectory_csv"]
+
+
+@contextlib.contextmanager
+def atomic_output_dir(out: str | Path) -> Iterator[Path]:
+    """Yield a temporary folder; on success it becomes ``out`` (replacing it), else it is removed."""
+    out = Path(out).resolve()
+    parent = out.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise WmmError(f"cannot create the output folder {parent}: {exc}") from exc
+    if out.exists() and not out.is_dir():
+        raise WmmError(f"the output path {out} exists and is not a folder")
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private; results are ordinary files
+    try:
+        yield tmp
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=parent))
+            os.replace(out, old / out.name)
+            os.replace(tmp, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _clean(value):
+    """JSON-ready: numpy to Python, non-finite floats to None."""
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _clean(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def write_json(path: Path, data: dict) -> None:
+    """``data`` as indented JSON (infinities and NaN become null)."""
+    path.write_text(json.dumps(_clean(data), indent=2) + "\n", encoding="utf-8")
+
+
+def trajectory_columns(q_names, v_names) -> list[str]:
+    """Header of trajectory.csv."""
+    task = ["x_e", "y_e", "z_e", "x_c", "y_c"]
+    return [
+        "t",
+        *(f"q_{n}" for n in q_names),
+        *(f"v_{n}" for n in v_names),
+        *(f"tau_{n}" for n in v_names),
+        *(f"X_{n}" for n in task),
+        *(f"Xd_{n}" for n in task),
+        *(f"e_{n}" for n in task),
+        "manipulability",
+        "arm_manipulability",
+        "sigma_min",
+        "damped",
+        "saturated",
+        "clearance",
+        "energy",
+    ]
+
+
+def write_trajectory_csv(path: Path, robot, traj, clearance: np.ndarray) -> None:
+    """trajectory.csv: one row per sample, with a header (SI units, radians)."""
+    q_names = ["x_c", "y_c", "phi", *robot.arm_joint_names]
+    v_names = ["w_r", "w_l", *robot.arm_joint_names]
+    header = trajectory_columns(q_names, v_names)
+    cols = np.column_stack(
+        [
+            traj.t,
+            traj.q,
+            traj.v,
+            traj.tau,
+            traj.X,
+            traj.X_d,
+            traj.e,
+            traj.manipulability,
+            traj.arm_manipulability,
+            traj.sigma_min,
+            traj.damped.astype(float),
+            traj.saturated.astype(float),
+            np.where(np.isfinite(clearance), clearance, np.nan),
+            traj.energy,
+        ]
+    )
+    with path.open("w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        for row in cols:
+            w.writerow([f"{x:.9g}" for x in row])
+
+
+def read_trajectory_csv(path: str | Path) -> dict[str, np.ndarray]:
+    """trajectory.csv back as ``{column: (N,) array}``.
+
+    Raises:
+        WmmError: the file is missing or has no header.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise WmmError(f"no trajectory file {path}")
+    with path.open(newline="", encoding="utf-8") as f:
+        reader = csv.reader(f)
+        try:
+            header = next(reader)
+        except StopIteration:
+            raise WmmError(f"{path} is empty") from None
+        rows = [[float(x) if x not in ("", "nan") else math.nan for x in r] for r in reader]
+    data = np.array(rows, dtype=float).reshape(len(rows), len(header))
+    return {name: data[:, i] for i, name in enumerate(header)}
+
+
+def write_all(out: str | Path, writers: list[tuple[str, Callable[[Path], None]]]) -> Path:
+    """Run each ``(file name, write(path))`` into a temporary folder, then move it to ``out``."""
+    with atomic_output_dir(out) as tmp:
+        for name, write in writers:
+            write(tmp / name)
+    return Path(out).resolve()
