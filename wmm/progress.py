@@ -34,11 +34,13 @@ class ProgressBar:
         self._last = -1e9
         self._t0 = time.perf_counter()
         self._drawn = False
+        self._state: tuple[float, float] | None = None
         self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
 
     def __call__(self, t: float, total: float, force: bool = False) -> None:
         if not self.enabled:
             return
+        self._state = (t, total)
         now = time.perf_counter()
         if not force and now - self._last < (self.interval if self._tty else 5.0):
             return
@@ -55,7 +57,9 @@ class ProgressBar:
         self._drawn = True
 
     def close(self) -> None:
-        """End the line."""
+        """Draw the last state and end the line."""
+        if self.enabled and self._state is not None:
+            self(*self._state, force=True)
         if self.enabled and self._drawn and self._tty:
             self.stream.write("\n")
             self.stream.flush()

@@ -2,7 +2,13 @@
 
 from .plots import PLOT_FILES, PlotData, write_plots
 from .save import obstacle_to_dict, plot_data, save_outcome, scenario_record
-from .writer import atomic_output_dir, read_trajectory_csv, trajectory_columns, write_json, write_trajectory_csv
+from .writer import (
+    atomic_output_dir,
+    read_trajectory_csv,
+    trajectory_columns,
+    write_json,
+    write_trajectory_csv,
+)
 
 __all__ = [
     "PLOT_FILES",

@@ -105,16 +105,37 @@ def _obstacle_3d(ax, ob, color="0.6"):
         th = np.linspace(0, 2 * np.pi, 40)
         z = np.array([ob.z_min, ob.z_min + ob.height])
         TH, Z = np.meshgrid(th, z)
-        ax.plot_surface(ob.x + ob.radius * np.cos(TH), ob.y + ob.radius * np.sin(TH), Z, color=color, alpha=0.35, linewidth=0)
+        ax.plot_surface(
+            ob.x + ob.radius * np.cos(TH),
+            ob.y + ob.radius * np.sin(TH),
+            Z,
+            color=color,
+            alpha=0.35,
+            linewidth=0,
+        )
     elif name == "Sphere":
         u, v = np.mgrid[0 : 2 * np.pi : 30j, 0 : np.pi : 15j]
         cx, cy, cz = ob.center
-        ax.plot_surface(cx + ob.radius * np.cos(u) * np.sin(v), cy + ob.radius * np.sin(u) * np.sin(v), cz + ob.radius * np.cos(v), color=color, alpha=0.35, linewidth=0)
+        ax.plot_surface(
+            cx + ob.radius * np.cos(u) * np.sin(v),
+            cy + ob.radius * np.sin(u) * np.sin(v),
+            cz + ob.radius * np.cos(v),
+            color=color,
+            alpha=0.35,
+            linewidth=0,
+        )
     elif name == "Box":
         sx, sy, sz = ob.size
         c, s = np.cos(ob.yaw), np.sin(ob.yaw)
         R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-        corners = np.array([[x, y, z] for x in (-sx / 2, sx / 2) for y in (-sy / 2, sy / 2) for z in (-sz / 2, sz / 2)])
+        corners = np.array(
+            [
+                [x, y, z]
+                for x in (-sx / 2, sx / 2)
+                for y in (-sy / 2, sy / 2)
+                for z in (-sz / 2, sz / 2)
+            ]
+        )
         pts = corners @ R.T + np.array(ob.center)
         for i in range(8):
             for j in range(i + 1, 8):
@@ -144,7 +165,9 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
     fig, ax = plt.subplots(figsize=(7, 4))
     for i, name in enumerate(d.arm_names):
         ax.plot(t, np.degrees(d.q[:, 3 + i]), label=name)
-    ax.set(xlabel="time [s]", ylabel="arm joint angle [deg]", title="Joint angles (Fig. 3)" + suffix)
+    ax.set(
+        xlabel="time [s]", ylabel="arm joint angle [deg]", title="Joint angles (Fig. 3)" + suffix
+    )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, ncol=2)
     save(fig, PLOT_FILES[0])
@@ -152,7 +175,11 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(t, d.q[:, 0], label="x_c")
     ax.plot(t, d.q[:, 1], label="y_c")
-    ax.set(xlabel="time [s]", ylabel="platform position [m]", title="Mobile base displacement (Fig. 4)" + suffix)
+    ax.set(
+        xlabel="time [s]",
+        ylabel="platform position [m]",
+        title="Mobile base displacement (Fig. 4)" + suffix,
+    )
     ax.grid(alpha=0.3)
     ax.legend()
     save(fig, PLOT_FILES[1])
@@ -165,8 +192,16 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
     ax.plot(*d.X[:, :3].T, color="tab:red", label="end-effector")
     ax.plot(d.X[:, 3], d.X[:, 4], np.zeros(len(t)), color="tab:green", label="platform")
     ax.scatter(*d.goal[:3], color="k", marker="*", s=80, label="target")
-    ax.set(xlabel="X [m]", ylabel="Y [m]", zlabel="Z [m]", title="End-effector path and obstacles (Fig. 5)")
-    zmax = max([2.0] + [float(getattr(ob, "z_min", 0.0) + getattr(ob, "height", 0.0)) for ob in d.obstacles])
+    ax.set(
+        xlabel="X [m]",
+        ylabel="Y [m]",
+        zlabel="Z [m]",
+        title="End-effector path and obstacles (Fig. 5)",
+    )
+    zmax = max(
+        [2.0]
+        + [float(getattr(ob, "z_min", 0.0) + getattr(ob, "height", 0.0)) for ob in d.obstacles]
+    )
     ax.set_zlim(0, zmax)
     _equal_xy(ax, np.vstack([d.X[:, :2], d.X[:, 3:]]), d.obstacles)
     span = float(np.diff(ax.get_xlim())[0])
@@ -178,7 +213,11 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
     e = d.X_d - d.X
     for i, n in enumerate(("x", "y", "z")):
         ax.plot(t, e[:, i], label=f"error of {n} [m]")
-    ax.set(xlabel="time [s]", ylabel="error [m]", title="End-effector position errors (Fig. 6)" + suffix)
+    ax.set(
+        xlabel="time [s]",
+        ylabel="error [m]",
+        title="End-effector position errors (Fig. 6)" + suffix,
+    )
     ax.grid(alpha=0.3)
     ax.legend()
     save(fig, PLOT_FILES[3])
@@ -189,13 +228,17 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
         if d.rho_0 > 0 and type(ob).__name__ == "Cylinder":
             import matplotlib.patches as mp
 
-            ax.add_patch(mp.Circle((ob.x, ob.y), ob.radius + d.rho_0, fill=False, ls=":", color="0.5"))
+            ax.add_patch(
+                mp.Circle((ob.x, ob.y), ob.radius + d.rho_0, fill=False, ls=":", color="0.5")
+            )
     ax.plot(d.X_d[:, 3], d.X_d[:, 4], "--", color="tab:blue", label="desired platform")
     ax.plot(d.X[:, 3], d.X[:, 4], color="tab:green", label="platform")
     ax.plot(d.X[:, 0], d.X[:, 1], color="tab:red", lw=0.8, alpha=0.7, label="end-effector")
     if d.ga_events:
         g = np.array([(x, y) for _, x, y in d.ga_events])
-        ax.scatter(g[:, 0], g[:, 1], marker="x", color="tab:purple", label="GA placements", zorder=5)
+        ax.scatter(
+            g[:, 0], g[:, 1], marker="x", color="tab:purple", label="GA placements", zorder=5
+        )
     ax.scatter(*d.goal[:2], color="k", marker="*", s=80, label="end-effector target", zorder=5)
     ax.scatter(*d.goal[3:], color="tab:green", marker="o", s=30, label="platform target", zorder=5)
     ax.set(xlabel="X [m]", ylabel="Y [m]", title="Platform path and obstacles (Fig. 7)" + suffix)
@@ -222,7 +265,11 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
         ax.axhline(value, ls=ls, color="0.4", label=f"{name} = {value:g}")
     for te, _, _ in d.ga_events:
         ax.axvline(te, color="tab:purple", alpha=0.4, lw=0.8)
-    ax.set(xlabel="time [s]", ylabel="sqrt(det(J_arm J_arm^T))", title="Arm manipulability (GA runs: purple lines)" + suffix)
+    ax.set(
+        xlabel="time [s]",
+        ylabel="sqrt(det(J_arm J_arm^T))",
+        title="Arm manipulability (GA runs: purple lines)" + suffix,
+    )
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)

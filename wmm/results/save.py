@@ -20,7 +20,9 @@ def obstacle_to_dict(ob) -> dict:
     for f in dataclasses.fields(ob):
         if f.init:
             value = getattr(ob, f.name)
-            d["file" if f.name == "path" else f.name] = list(value) if isinstance(value, tuple) else value
+            d["file" if f.name == "path" else f.name] = (
+                list(value) if isinstance(value, tuple) else value
+            )
     return d
 
 
@@ -39,7 +41,11 @@ def scenario_record(outcome) -> dict:
         "obstacles": [obstacle_to_dict(o) for o in sc.obstacles],
         "goal": [float(x) for x in outcome.goal],
         "rho_0": sc.potential.rho_0,
-        "ga_events": [[e.t, float(e.q_ga[0]), float(e.q_ga[1])] for e in outcome.planner.log.ga_events if e.success],
+        "ga_events": [
+            [e.t, float(e.q_ga[0]), float(e.q_ga[1])]
+            for e in outcome.planner.log.ga_events
+            if e.success
+        ],
     }
 
 
@@ -85,7 +91,9 @@ def save_outcome(outcome, out_dir: str | Path, html_writer=None) -> Path:
         if sc.path is not None:
             shutil.copyfile(sc.path, tmp / "scenario.yaml")
         if sc.outputs.csv:
-            write_trajectory_csv(tmp / "trajectory.csv", outcome.built.robot, outcome.trajectory, outcome.clearance)
+            write_trajectory_csv(
+                tmp / "trajectory.csv", outcome.built.robot, outcome.trajectory, outcome.clearance
+            )
         if sc.outputs.plots:
             write_plots(tmp, plot_data(outcome))
         if html_writer is not None:

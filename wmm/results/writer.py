@@ -22,7 +22,13 @@ import numpy as np
 
 from ..errors import WmmError
 
-__all__ = ["atomic_output_dir", "read_trajectory_csv", "trajectory_columns", "write_json", "write_trajectory_csv"]
+__all__ = [
+    "atomic_output_dir",
+    "read_trajectory_csv",
+    "trajectory_columns",
+    "write_json",
+    "write_trajectory_csv",
+]
 
 
 @contextlib.contextmanager

@@ -472,4 +472,3 @@ def load_scenario(path: str | Path) -> Scenario:
     """Load and validate the scenario file ``path`` (safe YAML only)."""
     data, lines = load_yaml(path)
     return parse_scenario(data, path, lines)
-
