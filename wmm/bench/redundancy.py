@@ -46,7 +46,7 @@ def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
     scene = Scene(TABLE_III)
     geometry = RobotGeometry(robot)
     q, target, params = _case(robot)
-    repeats = 1 if quick else 5
+    repeats = 1 if quick else 9
     cold_t, warm_t, evals, wall = [], [], 0, 0.0
     for k in range(repeats):
         resolver = RedundancyResolver(

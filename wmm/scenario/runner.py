@@ -88,7 +88,12 @@ def run_scenario(
     t_wall = time.perf_counter()
     b = build(sc)
     robot = b.robot
-    clearance_fn = (lambda Q: b.scene.clearances(b.geometry, Q)) if sc.obstacles else None
+    # The GA only needs to know whether a candidate keeps its margin: capping the query lets the
+    # broad phase skip every obstacle farther than 1 m beyond it (a GA result's clearance is capped too).
+    cap = sc.ga.clearance_margin + 1.0
+    clearance_fn = (
+        (lambda Q: b.scene.clearances(b.geometry, Q, max_distance=cap)) if sc.obstacles else None
+    )
     resolver = RedundancyResolver(robot, sc.ga, clearance=clearance_fn)
     target_ga = None
     if sc.target.platform is None:
