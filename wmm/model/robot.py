@@ -30,22 +30,16 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from ..errors import ConfigurationError, ModelError, format_choices
+from ..errors import ConfigurationError, ModelError
 from ..resources import paper_urdf, resolve_robot_path
 from .drive import DifferentialDrive
+from .loading import DEFAULT_LOOKAHEAD, MIN_OFFSET, find_drive, pick_ee_frame
 from .urdf_info import UrdfInfo
 
 __all__ = ["DEFAULT_LOOKAHEAD", "MIN_OFFSET", "DynamicsTerms", "Robot"]
 
 log = logging.getLogger(__name__)
 
-#: Look-ahead distance d [m] of P_c ahead of the axle, used where the URDF's
-#: platform origin lies on the axle (TIAGo): the paper's d (Table 2).
-DEFAULT_LOOKAHEAD = 0.2
-#: Smallest accepted d [m]. d = 0 makes the platform rows of J singular.
-MIN_OFFSET = 1e-3
-#: |cos| above which a wheel axis counts as parallel to the platform's y axis.
-_AXIS_TOL = 1.0 - 1e-6
 _PLATFORM_FRAME = "wmm_platform_point"
 
 
@@ -192,8 +186,8 @@ class Robot:
             model = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelPlanar(), "root_joint")
         except (RuntimeError, ValueError) as exc:
             raise ModelError(f"{urdf_path}: Pinocchio cannot load this URDF: {exc}") from exc
-        drive = _find_drive(model, info, wheels, lookahead, wheel_radius)
-        ee = _pick_ee_frame(model, ee_frame, urdf_path)
+        drive = find_drive(model, info, wheels, lookahead, wheel_radius)
+        ee = pick_ee_frame(model, ee_frame, urdf_path)
         return cls(model, drive, ee, info, name=info.name)
 
     def _build_local_map(self) -> np.ndarray:
@@ -568,142 +562,3 @@ class Robot:
             f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, R={self.wheel_radius:g}, "
             f"b={self.half_track:g}, d={self.offset:g}, ee={self.ee_frame!r})"
         )
-
-
-# ---------------------------------------------------------------- helpers
-def _find_drive(
-    model: pin.Model,
-    info: UrdfInfo,
-    wheels: Sequence[str] | None,
-    lookahead: float | None,
-    wheel_radius: float | None,
-) -> DifferentialDrive:
-    """Find the two drive wheels and read R, b and d from the model."""
-    root = 1
-    movable = [model.names[j] for j in range(2, model.njoints)]
-    data = model.createData()
-    q0 = pin.neutral(model)
-    pin.computeJointJacobians(model, data, q0)
-
-    def axis_and_centre(j: int) -> tuple[np.ndarray, np.ndarray]:
-        J = pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED)
-        return J[3:, model.joints[j].idx_v], data.oMi[j].translation.copy()
-
-    if wheels is None:
-        candidates = []
-        for j in range(2, model.njoints):
-            jm = model.joints[j]
-            if model.parents[j] != root or jm.nv != 1:
-                continue
-            if info.joint_type(model.names[j]) != "continuous":
-                continue
-            axis, _ = axis_and_centre(j)
-            if abs(axis[1]) >= _AXIS_TOL:
-                candidates.append(j)
-        if len(candidates) != 2:
-            raise ModelError(
-                f"{info.path}: expected two drive wheels (continuous joints on the platform "
-                f"with lateral axes), found {len(candidates)}: "
-                f"{format_choices(model.names[j] for j in candidates)}; pass wheels=(right, left) "
-                f"from the movable joints: {format_choices(movable)}"
-            )
-        ids = candidates
-    else:
-        if len(wheels) != 2:
-            raise ModelError(f"wheels must be (right, left) joint names, got {list(wheels)!r}")
-        ids = []
-        for name in wheels:
-            if not model.existJointName(name):
-                raise ModelError(
-                    f"{info.path}: wheel joint {name!r} not in the model; joints are: "
-                    f"{format_choices(movable)}"
-                )
-            j = model.getJointId(name)
-            if model.parents[j] != root or model.joints[j].nv != 1:
-                raise ModelError(
-                    f"{info.path}: wheel joint {name!r} must be a 1-DOF joint attached to the platform"
-                )
-            ids.append(j)
-
-    axes, centres = zip(*(axis_and_centre(j) for j in ids), strict=True)
-    for j, axis in zip(ids, axes, strict=True):
-        if abs(axis[1]) < _AXIS_TOL:
-            raise ModelError(
-                f"{info.path}: wheel joint {model.names[j]!r} turns about {np.round(axis, 6)} in the "
-                "platform frame; a differential drive needs axes along the platform's y axis"
-            )
-    if wheels is None:
-        # Right wheel: the one at smaller y (the platform's x is the heading, z up).
-        order = np.argsort([c[1] for c in centres])
-        ids = [ids[k] for k in order]
-        axes = [axes[k] for k in order]
-        centres = [centres[k] for k in order]
-    c_r, c_l = centres
-    if c_r[1] >= c_l[1]:
-        raise ModelError(
-            f"{info.path}: right wheel {model.names[ids[0]]!r} must be at smaller y than left wheel "
-            f"{model.names[ids[1]]!r} (y = {c_r[1]:g} and {c_l[1]:g})"
-        )
-    if abs(c_r[0] - c_l[0]) > 1e-6 or abs(c_r[2] - c_l[2]) > 1e-6:
-        raise ModelError(
-            f"{info.path}: the wheel centres {np.round(c_r, 6)} and {np.round(c_l, 6)} are not on one "
-            "lateral axle (their x and z differ)"
-        )
-    if wheel_radius is None:
-        radii = [info.wheel_radius(model.names[j]) for j in ids]
-        if abs(radii[0] - radii[1]) > 1e-9:
-            raise ModelError(
-                f"{info.path}: the wheels have different radii {radii[0]:g} and {radii[1]:g} m"
-            )
-        radius = radii[0]
-    else:
-        radius = float(wheel_radius)
-    axle_x = 0.5 * (c_r[0] + c_l[0])
-    axle_y = 0.5 * (c_r[1] + c_l[1])
-    half_track = 0.5 * (c_l[1] - c_r[1])
-    if lookahead is None:
-        origin_ahead = -axle_x
-        d = origin_ahead if origin_ahead > MIN_OFFSET else DEFAULT_LOOKAHEAD
-        if origin_ahead <= MIN_OFFSET:
-            log.info(
-                "%s: the platform origin is %.3g m ahead of the axle; using the look-ahead point "
-                "d = %g m as P_c",
-                info.path,
-                origin_ahead,
-                d,
-            )
-    else:
-        d = float(lookahead)
-        if not d > MIN_OFFSET:
-            raise ModelError(
-                f"lookahead must be > {MIN_OFFSET} m (d = 0 makes the platform rows of J singular), got {d}"
-            )
-    return DifferentialDrive(
-        wheel_radius=float(radius),
-        half_track=float(half_track),
-        offset=float(d),
-        axle_x=float(axle_x),
-        axle_y=float(axle_y),
-        right_joint=model.names[ids[0]],
-        left_joint=model.names[ids[1]],
-        right_sign=float(np.sign(axes[0][1])),
-        left_sign=float(np.sign(axes[1][1])),
-    )
-
-
-def _pick_ee_frame(model: pin.Model, ee_frame: str | None, path: Path) -> str:
-    names = [f.name for f in model.frames]
-    if ee_frame is None:
-        for candidate in ("ee_link", "ee", "end_effector"):
-            if model.existFrame(candidate):
-                return candidate
-        bodies = [f.name for f in model.frames if f.type == pin.BODY]
-        raise ModelError(
-            f"{path}: no end-effector frame named 'ee_link', 'ee' or 'end_effector'; pass ee_frame= "
-            f"one of the links: {format_choices(bodies)}"
-        )
-    if not model.existFrame(ee_frame):
-        raise ModelError(
-            f"{path}: end-effector frame {ee_frame!r} not found; frames are: {format_choices(names, 200)}"
-        )
-    return ee_frame
