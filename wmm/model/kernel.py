@@ -21,7 +21,6 @@ two ways, which give the same result to round-off (tested):
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
@@ -81,19 +80,6 @@ class RobotKernel:
         self.Ht = np.ascontiguousarray(H.T)
         drive = robot.drive
         self._signs = (drive.right_sign, drive.left_sign)
-        # Pinocchio index maps (see Robot).
-        self._i0 = robot._root_iq
-        self._px, self._py = float(robot._pc_in_base[0]), float(robot._pc_in_base[1])
-        self._arm_iq = robot._arm_iq
-        self._arm_cont = robot._arm_cont
-        iq = robot._arm_iq
-        contiguous = (
-            len(iq) > 0
-            and not robot._arm_cont.any()
-            and np.array_equal(iq, np.arange(iq[0], iq[0] + len(iq)))
-        )
-        self._arm_slice = slice(int(iq[0]), int(iq[0]) + len(iq)) if contiguous else None
-        self._wheel_iq = robot._wheel_iq
         # v_dot from a = H_l v_dot: the wheel and arm rows of H_l are +-1 and 1.
         rows = np.array([robot._wheel_iv[0], robot._wheel_iv[1], *robot._arm_iv], dtype=int)
         self._v_rows = rows
@@ -121,32 +107,7 @@ class RobotKernel:
     # ------------------------------------------------------------ configuration
     def full_q(self, q: np.ndarray, wheel_angles: np.ndarray | None = None) -> np.ndarray:
         """Pinocchio configuration for the reduced ``q`` (a buffer reused by the next call)."""
-        qf = self._qf
-        phi = q[2]
-        c, s = math.cos(phi), math.sin(phi)
-        i = self._i0
-        px, py = self._px, self._py
-        qf[i] = q[0] - (c * px - s * py)
-        qf[i + 1] = q[1] - (s * px + c * py)
-        qf[i + 2] = c
-        qf[i + 3] = s
-        if self._arm_slice is not None:
-            qf[self._arm_slice] = q[3:]
-        else:
-            cont = self._arm_cont
-            arm = q[3:]
-            qf[self._arm_iq[~cont]] = arm[~cont]
-            qf[self._arm_iq[cont]] = np.cos(arm[cont])
-            qf[self._arm_iq[cont] + 1] = np.sin(arm[cont])
-        if wheel_angles is not None:
-            ir, il = self._wheel_iq
-            ar = self._signs[0] * wheel_angles[0]
-            al = self._signs[1] * wheel_angles[1]
-            qf[ir] = math.cos(ar)
-            qf[ir + 1] = math.sin(ar)
-            qf[il] = math.cos(al)
-            qf[il + 1] = math.sin(al)
-        return qf
+        return self.robot._full_q(q, wheel_angles, self._qf)
 
     # --------------------------------------------------------------- kinematics
     def task_terms(

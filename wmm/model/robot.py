@@ -23,6 +23,7 @@ the (axisymmetric) inertia; they are carried only where a caller passes them.
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NamedTuple
@@ -117,10 +118,18 @@ class Robot:
         self._arm_iq = np.array([model.joints[j].idx_q for j in arm_ids], dtype=int)
         self._arm_iv = np.array([model.joints[j].idx_v for j in arm_ids], dtype=int)
         self._arm_cont = np.array([model.joints[j].nq == 2 for j in arm_ids], dtype=bool)
+        iq = self._arm_iq
+        contiguous = (
+            len(iq) > 0
+            and not self._arm_cont.any()
+            and np.array_equal(iq, np.arange(iq[0], iq[0] + len(iq)))
+        )
+        self._arm_slice = slice(int(iq[0]), int(iq[0]) + len(iq)) if contiguous else None
 
         # Platform point P_c as a Pinocchio frame on the platform body.
         offset_xy = drive.platform_point_in_base
         self._pc_in_base = np.array([offset_xy[0], offset_xy[1], 0.0])
+        self._pc_xy = (float(offset_xy[0]), float(offset_xy[1]))
         if model.existFrame(_PLATFORM_FRAME):
             self.platform_frame_id = model.getFrameId(_PLATFORM_FRAME)
         else:
@@ -305,31 +314,34 @@ class Robot:
         q = self.check_q(q)
         return self._full_q(q, wheel_angles)
 
-    def _full_q(self, q: np.ndarray, wheel_angles: np.ndarray | None = None) -> np.ndarray:
-        qf = np.empty(self.model.nq)
-        c, s = np.cos(q[2]), np.sin(q[2])
-        px, py = self._pc_in_base[0], self._pc_in_base[1]
+    def _full_q(
+        self, q: np.ndarray, wheel_angles: np.ndarray | None = None, out: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Unchecked :meth:`full_configuration`, into ``out`` when given (the control loop's buffer)."""
+        qf = np.empty(self.model.nq) if out is None else out
+        c, s = math.cos(q[2]), math.sin(q[2])
+        px, py = self._pc_xy
         i = self._root_iq
         # Platform origin O = P_c - R(phi) p_c, p_c the offset of P_c in the platform frame.
         qf[i] = q[0] - (c * px - s * py)
         qf[i + 1] = q[1] - (s * px + c * py)
         qf[i + 2] = c
         qf[i + 3] = s
-        arm = q[3:]
-        cont = self._arm_cont
-        if cont.any():
-            iq = self._arm_iq
+        if self._arm_slice is not None:
+            qf[self._arm_slice] = q[3:]
+        else:
+            cont, iq, arm = self._arm_cont, self._arm_iq, q[3:]
             qf[iq[~cont]] = arm[~cont]
             qf[iq[cont]] = np.cos(arm[cont])
             qf[iq[cont] + 1] = np.sin(arm[cont])
+        ir, il = self._wheel_iq
+        if wheel_angles is None:
+            qf[ir], qf[ir + 1], qf[il], qf[il + 1] = 1.0, 0.0, 1.0, 0.0
         else:
-            qf[self._arm_iq] = arm
-        wr, wl = (0.0, 0.0) if wheel_angles is None else wheel_angles
-        for iq_w, sign, angle in zip(
-            self._wheel_iq, (self.drive.right_sign, self.drive.left_sign), (wr, wl), strict=True
-        ):
-            qf[iq_w] = np.cos(sign * angle)
-            qf[iq_w + 1] = np.sin(sign * angle)
+            ar = self.drive.right_sign * wheel_angles[0]
+            al = self.drive.left_sign * wheel_angles[1]
+            qf[ir], qf[ir + 1] = math.cos(ar), math.sin(ar)
+            qf[il], qf[il + 1] = math.cos(al), math.sin(al)
         return qf
 
     def reduced_configuration(self, q_full: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
