@@ -16,6 +16,7 @@ import umsgpack
 from helpers import assert_close
 
 import wmm
+from wmm.collision import Box, Cylinder, Sphere
 from wmm.errors import ViewerError
 from wmm.viz import (
     Camera,
@@ -32,31 +33,6 @@ from wmm.viz import (
 )
 from wmm.viz.camera import box_corners
 from wmm.viz.geometry import CYLINDER_Y_TO_Z, load_mesh, obstacle_bounds, obstacle_kind
-
-try:  # the collision layer is written at the same time; the viewer reads obstacles by fields
-    from wmm.collision import Box, Cylinder, Sphere
-except ImportError:  # pragma: no cover
-    from dataclasses import dataclass
-
-    @dataclass(frozen=True)
-    class Cylinder:
-        x: float
-        y: float
-        radius: float
-        height: float = 2.0
-        z_min: float = 0.0
-
-    @dataclass(frozen=True)
-    class Sphere:
-        center: tuple
-        radius: float
-
-    @dataclass(frozen=True)
-    class Box:
-        center: tuple
-        size: tuple
-        yaw: float = 0.0
-
 
 #: Table III of the paper, 2 m tall.
 PAPER_OBSTACLES = [

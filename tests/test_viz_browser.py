@@ -14,22 +14,9 @@ import threading
 import numpy as np
 import pytest
 
+from wmm.collision import Cylinder
 from wmm.viz import LiveViewer, Markers, find_chromium, scene_html, screenshot
 from wmm.viz.files import atomic_write_text
-
-try:
-    from wmm.collision import Cylinder
-except ImportError:  # pragma: no cover - the viewer reads obstacles by their fields
-    from dataclasses import dataclass
-
-    @dataclass(frozen=True)
-    class Cylinder:
-        x: float
-        y: float
-        radius: float
-        height: float = 2.0
-        z_min: float = 0.0
-
 
 pytestmark = pytest.mark.browser
 

@@ -23,10 +23,11 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from pathlib import Path
 
 import fcl
 import numpy as np
+
+from ..meshes import read_mesh
 
 __all__ = ["ConvexHull", "fcl_convex", "load_convex_hull", "point_distance"]
 
@@ -76,14 +77,9 @@ def load_convex_hull(path: str, scale: tuple[float, float, float] = (1.0, 1.0, 1
             non-coplanar vertices. Callers re-raise it as their layer's error
             with the link or obstacle at fault.
     """
-    import trimesh  # deferred: trimesh and pycollada take ~0.3 s to import
+    import trimesh
 
-    if not Path(path).is_file():
-        raise ValueError(f"mesh file not found: {path}")
-    try:
-        mesh = trimesh.load(path, force="mesh")
-    except Exception as exc:  # trimesh raises a zoo of loader errors
-        raise ValueError(f"{path}: trimesh cannot load this mesh: {exc}") from exc
+    mesh = read_mesh(path)
     vertices = np.asarray(getattr(mesh, "vertices", np.empty((0, 3))), dtype=float)
     if len(vertices) < 4:
         raise ValueError(f"{path}: the mesh has {len(vertices)} vertices; a hull needs 4")

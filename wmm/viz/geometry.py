@@ -25,12 +25,12 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import meshcat.geometry as mg
 import numpy as np
 
 from ..errors import ViewerError
+from ..meshes import read_mesh
 from . import colors
 
 __all__ = [
@@ -130,14 +130,12 @@ def load_mesh(path: str, scale: tuple[float, float, float] = (1.0, 1.0, 1.0)) ->
     Raises:
         ViewerError: the file is missing, unreadable, or has no triangles.
     """
-    import trimesh  # deferred: trimesh and pycollada take ~0.3 s to import
+    import trimesh
 
-    if not Path(path).is_file():
-        raise ViewerError(f"mesh file not found: {path}")
     try:
-        mesh = trimesh.load(path, force="mesh")
-    except Exception as exc:  # trimesh raises a zoo of loader errors
-        raise ViewerError(f"{path}: trimesh cannot load this mesh: {exc}") from exc
+        mesh = read_mesh(path)
+    except ValueError as exc:
+        raise ViewerError(str(exc)) from exc
     faces = np.asarray(getattr(mesh, "faces", np.empty((0, 3))))
     if faces.ndim != 2 or len(faces) == 0:
         raise ViewerError(f"{path}: the mesh has no triangles to draw")
