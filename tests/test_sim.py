@@ -203,3 +203,24 @@ def test_bad_parameters():
 def test_controller_of_another_robot(paper_robot, tiago):
     with pytest.raises(SimulationError, match="another Robot"):
         Simulator(paper_robot, ComputedTorqueController(tiago))
+
+
+@pytest.mark.parametrize("dynamics", ["kkt", "reduced"])
+def test_singular_mass_matrix_stops_with_a_reason(repo, tmp_path, dynamics):
+    """A URDF whose last link has no inertia: M is singular; the run says so instead of raising."""
+    import wmm
+
+    text = (repo / "urdf" / "wmm.urdf").read_text()
+    start = text.index('<link name="link_3">')
+    first, last = (
+        text.index("<inertial>", start),
+        text.index("</inertial>", start) + len("</inertial>"),
+    )
+    path = tmp_path / "massless_link_3.urdf"
+    path.write_text(text[:first] + text[last:])
+    robot = wmm.Robot.from_urdf(path)
+    assert np.linalg.eigvalsh(robot.reduced_dynamics(Q_PAPER, np.zeros(5)).M).min() < 1e-12
+    ref = ConstantReference(robot.task_position(Q_PAPER) + 0.01)
+    tr = Simulator(robot, params=SimParams(duration=0.2), dynamics=dynamics).run(ref, Q_PAPER)
+    assert tr.status == "diverged"
+    assert "mass matrix is not positive definite" in tr.reason and "t = 0 s" in tr.reason
