@@ -155,3 +155,31 @@ def test_nan_reference_is_a_control_error(paper_robot):
     ref = TaskReference(np.full(5, np.nan), np.zeros(5), np.zeros(5))
     with pytest.raises(ControlError, match="non-finite torque"):
         ctrl.compute(q, np.zeros(5), ref)
+
+
+def test_damped_inverse_gain_is_bounded_by_one_over_the_threshold(paper_robot):
+    """Along J's weakest direction the controller's gain |v_dot| / |a| never exceeds
+    1/sigma_threshold (100 rad/m) and is continuous at the threshold (synthetic J, M = I, h = 0)."""
+    from wmm.model.kernel import TaskTerms
+
+    ctrl = ComputedTorqueController(paper_robot)
+    p = ctrl.params
+    q = np.array([0.0, 0.0, 0.0, 0.0, 0.3, -1.2])
+    gains = []
+    sigmas = np.linspace(1e-5, 3 * p.sigma_threshold, 301)
+    for sigma in sigmas:
+        J = np.diag([1.0, 0.8, 0.5, 0.3, sigma])
+        terms = TaskTerms(np.zeros(5), J, np.zeros(5), np.eye(5), np.zeros(5), np.zeros(3))
+        a = np.array([0.0, 0.0, 0.0, 0.0, 1.0])  # the commanded task acceleration, along e_5
+        ref = TaskReference(np.zeros(5), np.zeros(5), a)
+        out = ctrl.compute(q, np.zeros(5), ref, terms=terms)  # kp e + kv e_dot = 0 here
+        gains.append(np.linalg.norm(out.tau))
+    gains = np.array(gains)
+    assert gains.max() <= 1.0 / p.sigma_threshold + 1e-6
+    k = np.searchsorted(sigmas, p.sigma_threshold)
+    assert abs(gains[k] - gains[k - 1]) < 0.02 / p.sigma_threshold  # no jump at the threshold
+    assert_close(
+        gains[sigmas < p.sigma_threshold],
+        sigmas[sigmas < p.sigma_threshold] / p.sigma_threshold**2,
+        atol=1e-6,
+    )

@@ -56,3 +56,36 @@ def test_unknown_keys_are_listed():
         ConfigurationError, match=r"unknown key\(s\) 'omega'; valid keys: omega_n, zeta"
     ):
         params.check_fields(params.ControlParams, {"omega": 1.0})
+
+
+def _doc_defaults(text: str) -> dict[str, str]:
+    """`Class.field` -> the default column of its row in docs/parameters.md."""
+    out = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) >= 2 and cells[0].startswith("`") and "Params." in cells[0]:
+            out[cells[0].strip("`")] = cells[1].strip("`")
+    return out
+
+
+def test_documented_defaults_are_the_code_defaults(repo):
+    documented = _doc_defaults((repo / "docs" / "parameters.md").read_text())
+    wrong = []
+    for cls in PARAM_CLASSES:
+        for f in fields(cls):
+            key = f"{cls.__name__}.{f.name}"
+            text = documented.get(key)
+            assert text is not None, key
+            default = f.default
+            if isinstance(default, bool):
+                ok = text.lower() == str(default).lower()
+            elif isinstance(default, (int, float)):
+                try:
+                    ok = float(text) == float(default)
+                except ValueError:
+                    ok = False
+            else:
+                ok = text == str(default)
+            if not ok:
+                wrong.append(f"{key}: docs say {text!r}, code has {default!r}")
+    assert not wrong, wrong

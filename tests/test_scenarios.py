@@ -65,6 +65,13 @@ BAD_CASES = {
         ":3: robot.wheels:",
         "wheel joint 'front_wheel' not in the model; joints are:",
     ),
+    "26_duplicate_key.yaml": (":10:", "key 'potential' is given twice (first on line 8)"),
+    "27_unsafe_name.yaml": (":1: name:", "must be a plain file name"),
+    "28_desired_start_inside.yaml": (
+        ":10: desired_start.platform:",
+        "puts the robot inside obstacles[0]",
+    ),
+    "29_platform_target_inside.yaml": (":10: target.platform:", "is inside obstacles[0]"),
 }
 
 
@@ -101,6 +108,42 @@ def test_bad_scenario_through_a_subprocess_leaves_no_results(tmp_path):
     assert proc.returncode == EXIT_BAD_INPUT
     assert "starts inside obstacles[0]" in proc.stderr and "Traceback" not in proc.stderr
     assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_out_folder_with_other_files_is_refused_before_running(tmp_path, capsys):
+    """A run never deletes files it did not write: --out must be new, empty or earlier results."""
+    out = tmp_path / "thesis"
+    out.mkdir()
+    (out / "thesis.tex").write_text("precious")
+    code = main(["run", str(REPO / "scenarios" / "imece2014.yaml"), "--out", str(out), "--quiet"])
+    assert code == EXIT_BAD_INPUT
+    assert "refusing to replace" in capsys.readouterr().err
+    assert (out / "thesis.tex").read_text() == "precious"
+
+
+def test_unwritable_html_is_refused_before_running(tmp_path, capsys):
+    code = main(
+        [
+            "run",
+            str(REPO / "scenarios" / "imece2014.yaml"),
+            "--out",
+            str(tmp_path / "r"),
+            "--html",
+            str(tmp_path / "no" / "x.html"),
+        ]
+    )
+    assert code == EXIT_BAD_INPUT
+    assert "does not exist or is not writable" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("value", ["-1", "nan", "inf", "soon"])
+def test_bad_duration(value, capsys):
+    assert (
+        main(["run", str(REPO / "scenarios" / "imece2014.yaml"), "--duration", value])
+        == EXIT_BAD_INPUT
+    )
+    assert "--duration" in capsys.readouterr().err
 
 
 def test_missing_scenario_file(tmp_path, capsys):
@@ -180,7 +223,8 @@ def test_results_are_written_all_or_nothing(tmp_path, monkeypatch):
 
     out = tmp_path / "res"
     out.mkdir()
-    (out / "summary.json").write_text('{"old": true}')
+    (out / "summary.json").write_text('{"old": true}')  # an earlier results folder
+    (out / "scenario.json").write_text("{}")
 
     def boom(*args, **kwargs):
         raise KeyboardInterrupt

@@ -64,6 +64,26 @@ def test_tracks_circle_and_line(tracking_run):
     assert np.abs(tr.constraint_residual).max() < 1e-9
 
 
+def _fd_constraint_residual(tr, d):
+    """Eq. (5) on central differences of the recorded configuration: what the integrated
+    motion does, independent of the velocity map the integrator used (O(dt^2) error)."""
+    q, dt = tr.q, tr.t[1] - tr.t[0]
+    dx, dy, dphi = (q[2:, :3] - q[:-2, :3]).T
+    phi = q[1:-1, 2]
+    return (dx * np.sin(phi) - dy * np.cos(phi) + d * dphi) / (2 * dt)
+
+
+def test_integrated_motion_satisfies_eq5(tracking_run, paper_robot):
+    """The platform moved at up to 0.08 m/s; the lateral slip of the integrated motion is
+    below 1e-6 m/s (the finite difference's own error is ~5e-8)."""
+    res = _fd_constraint_residual(tracking_run, paper_robot.offset)
+    assert np.abs(res).max() < 1e-6
+    speed = np.abs(np.diff(tracking_run.q[:, :2], axis=0)).max() / (
+        tracking_run.t[1] - tracking_run.t[0]
+    )
+    assert speed > 0.05  # the test is not vacuous: the platform moves
+
+
 def test_error_decays_as_the_gains_predict(tracking_run):
     """Each coordinate follows e0 (1 + w t) exp(-w t): the 2 % settling time is 5.834 / w."""
     tr = tracking_run

@@ -64,7 +64,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="wmm",
         description="Plan and control wheeled mobile manipulators (IMECE2014-38639 on Pinocchio).",
-        epilog="Exit codes: 0 ok, 1 goal missed, 2 bad input, 3 simulation stopped, 4 internal error.",
+        epilog="Exit codes: 0 ok, 1 goal missed, 2 bad input, 3 simulation stopped, 4 internal error, "
+        "130 interrupted.",
     )
     parser.add_argument("--version", action="version", version=f"wmm {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks and debug logs")
@@ -91,7 +92,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", default=None, help="results folder (default: results/<scenario name>)"
     )
     p_run.add_argument(
-        "--duration", type=float, default=None, help="simulated time [s] (overrides the file)"
+        "--duration",
+        type=_finite_nonnegative,
+        default=None,
+        help="simulated time [s] (overrides the file)",
     )
     p_run.add_argument("--quiet", action="store_true", help="no progress bar")
     p_run.add_argument(
@@ -175,6 +179,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         level=logging.DEBUG if args.debug else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
+    if not args.debug:  # its parse errors reach the user as one wmm: error: line
+        logging.getLogger("yourdfpy").setLevel(logging.CRITICAL)
     if args.command is None:
         parser.print_help()
         return EXIT_BAD_INPUT
@@ -247,6 +253,30 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _check_writable_file(path) -> None:
+    """Raise a WmmError unless ``path`` can be written (its folder exists and is writable)."""
+    import os
+
+    from .errors import WmmError
+
+    folder = path.resolve().parent
+    if path.is_dir():
+        raise WmmError(f"--html {path}: is a folder; give a file name")
+    if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
+        raise WmmError(f"--html {path}: the folder {folder} does not exist or is not writable")
+
+
+def _finite_nonnegative(text: str) -> float:
+    """argparse type: a finite number >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not (value >= 0.0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0 [s], got {text!r}")
+    return value
+
+
 def _cmd_validate(args: argparse.Namespace) -> int:
     from .scenario import build, load_scenario
 
@@ -264,11 +294,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from .progress import ProgressBar
-    from .results import save_outcome
+    from .results import check_output_dir, save_outcome
     from .scenario import load_scenario, run_scenario
 
     sc = load_scenario(args.scenario)
     out_dir = Path(args.out) if args.out else Path("results") / sc.name
+    # Everything that can be checked before the run is: a bad --out or --html costs no run.
+    check_output_dir(out_dir)
+    if args.html:
+        _check_writable_file(Path(args.html))
     viewer = None
     callback = None
     if args.view:

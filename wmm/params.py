@@ -67,7 +67,9 @@ class ControlParams:
         damping_max: [m/rad] largest damping lambda of the damped inverse,
             reached at sigma_min = 0 (variable damping,
             ``lambda^2 = lambda_max^2 (1 - (sigma/threshold)^2)``). It bounds
-            ``|J^#| <= 1 / (2 lambda)``; 0.01 keeps the inverse continuous at the threshold.
+            ``|J^#| <= max(1/threshold, 1/(2 lambda_max))``; with lambda_max = threshold
+            the gain along the weakest direction is exactly sigma/threshold^2, so
+            ``|J^#| <= 1/threshold = 100 rad/m`` everywhere and continuous.
         null_damping: [1/s] rate damping of the null-space motion of redundant
             robots (TIAGo): ``v_dot_0 = -null_damping v - null_stiffness (q - q_rest)``.
         null_stiffness: [1/s^2] stiffness of the null-space pull towards the rest posture.

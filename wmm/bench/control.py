@@ -51,13 +51,11 @@ def bench_control(robot: Robot, quick: bool = False) -> list[BenchResult]:
     tf = kernel.joint_torque(np.ones(robot.nv))
     A, gamma = kernel.A, np.zeros(3)
     lwa, ee, pc = pin.LOCAL_WORLD_ALIGNED, robot.ee_frame_id, robot.platform_frame_id
-    a0 = np.zeros(model.nv)
 
     def bare():
         pin.computeAllTerms(model, data, qf, vf)
         pin.getFrameJacobian(model, data, ee, lwa)
         pin.getFrameJacobian(model, data, pc, lwa)
-        pin.forwardKinematics(model, data, qf, vf, a0)
         pin.updateFramePlacement(model, data, ee)
         pin.updateFramePlacement(model, data, pc)
         pin.getFrameClassicalAcceleration(model, data, ee, lwa)
@@ -76,7 +74,7 @@ def bench_control(robot: Robot, quick: bool = False) -> list[BenchResult]:
             "us",
             tb * 1e6,
             t / tb,
-            "bare: computeAllTerms, 2 frame Jacobians, 2nd-order FK, frame accelerations, 3 constrained forwardDynamics",
+            "bare: computeAllTerms, 2 frame Jacobians, frame placements, accelerations and velocity, 3 constrained forwardDynamics",
         )
     ]
     duration = 2.0 if quick else 10.0

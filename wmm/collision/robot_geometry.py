@@ -245,6 +245,36 @@ class RobotGeometry:
         self.manager.update()
         self.q = None
 
+    def element_poses(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, pin.Data]:
+        """World poses the elements would have at ``q``, without placing them.
+
+        Returns ``(rotations (n, 3, 3), translations (n, 3), data)``, ``data``
+        the Pinocchio data of the forward-kinematics pass (its ``oMf`` holds
+        every frame at ``q``); :meth:`set_element_poses` places them.
+        """
+        q_full = self.robot.full_configuration(q)
+        pin.framesForwardKinematics(self.robot.model, self._data, q_full)
+        oMf = self._data.oMf
+        n = len(self._placements)
+        rotations = np.empty((n, 3, 3))
+        translations = np.empty((n, 3))
+        for k, (frame, origin, _) in enumerate(self._placements):
+            oMe = oMf[frame] if origin is None else oMf[frame] * origin
+            rotations[k] = oMe.rotation
+            translations[k] = oMe.translation
+        return rotations, translations, self._data
+
+    def set_element_poses(self, rotations: np.ndarray, translations: np.ndarray) -> None:
+        """Place every element at the given world poses (one refit of the broad-phase tree).
+
+        :attr:`q` becomes ``None``: the placement need not be a configuration.
+        """
+        for (_, _, obj), R, p in zip(self._placements, rotations, translations, strict=True):
+            obj.setRotation(R)
+            obj.setTranslation(p)
+        self.manager.update()
+        self.q = None
+
     def element_placements(self) -> np.ndarray:
         """(n_elements, 4, 4) current world pose ``oMe`` of each element."""
         out = np.tile(np.eye(4), (len(self.elements), 1, 1))

@@ -22,7 +22,10 @@ When the smallest singular value :math:`\sigma_{min}` of J falls below
 ``sigma_threshold``, the damping grows continuously,
 :math:`\lambda^2 = \lambda_{max}^2 (1 - (\sigma_{min}/\sigma_{thr})^2)`
 (Maciejewski & Klein's variable damping), which bounds
-:math:`\|J^\#\| \le 1/(2\lambda)` and so the torques; the controller logs when
+:math:`\|J^\#\| \le \max(1/\sigma_{thr}, 1/(2\lambda_{max}))` (with the defaults,
+:math:`\lambda_{max} = \sigma_{thr}`, the gain along the weakest direction is
+:math:`\sigma/\sigma_{thr}^2`: at most :math:`1/\sigma_{thr}` = 100 rad/m, and
+continuous) and so the torques; the controller logs when
 damping engages and releases. The damping acts on the singular values of J, so
 :math:`\lambda` is in J's units (m/rad), which is why the inverse is not
 inertia-weighted: the torque is still dynamically exact for the chosen
@@ -110,9 +113,8 @@ class ComputedTorqueController:
         rest_posture: (n_arm,) arm posture the null-space term pulls towards
             (redundant robots); default: the posture at the first call.
         torque_limit: (nv,) [N m] limits used when ``params.torque_limits``;
-            default the URDF's effort limits.
-        dynamics: forward-dynamics method of the internal kernel (unused by
-            the controller itself; shared with the simulator's choice).
+            default the URDF's effort limits (a joint with ``effort="0"``
+            has none).
     """
 
     def __init__(
@@ -136,12 +138,16 @@ class ComputedTorqueController:
         self.rest_posture = (
             None if rest_posture is None else robot.check_q(np.r_[0, 0, 0, rest_posture])[3:]
         )
-        limit = (
-            robot.effort_limit if torque_limit is None else np.asarray(torque_limit, dtype=float)
-        )
-        if limit.shape != (robot.nv,) or np.any(limit <= 0):
-            raise ControlError(f"torque_limit must be ({robot.nv},) positive values, got {limit}")
-        self.torque_limit = limit
+        if torque_limit is None:
+            # URDFs often write effort="0" for "not given": no limit on that joint.
+            limit = np.where(robot.effort_limit > 0.0, robot.effort_limit, np.inf)
+        else:
+            limit = np.asarray(torque_limit, dtype=float)
+            if limit.shape != (robot.nv,) or np.any(~(limit > 0)):
+                raise ControlError(
+                    f"torque_limit must be ({robot.nv},) values > 0 [N m] (inf: no limit), got {limit}"
+                )
+        self.torque_limit = np.array(limit, dtype=float)
         B = robot.input_matrix
         self._B_inv = None if np.array_equal(B, np.eye(robot.nv)) else np.linalg.inv(B)
         self._kp = self.gains.kp

@@ -100,7 +100,6 @@ class RobotKernel:
         self._B = np.array(robot.input_matrix)
         self._B_is_identity = bool(np.array_equal(self._B, np.eye(self.nv)))
         self._qf = pin.neutral(model)
-        self._zero_a = np.zeros(model.nv)
         self._ee, self._pc = robot.ee_frame_id, robot.platform_frame_id
         self._lwa = pin.LOCAL_WORLD_ALIGNED
 
@@ -113,8 +112,8 @@ class RobotKernel:
     def task_terms(
         self, q: np.ndarray, v: np.ndarray, wheel_angles: np.ndarray | None = None
     ) -> TaskTerms:
-        """:class:`TaskTerms` at ``(q, v)``: one ``computeAllTerms`` and one
-        second-order forward kinematics pass."""
+        """:class:`TaskTerms` at ``(q, v)``: one ``computeAllTerms`` pass (CRBA, RNEA at zero
+        joint acceleration, Jacobians), then frame queries."""
         model, data = self.model, self.data
         qf = self.full_q(q, wheel_angles)
         vf = self.H @ v
@@ -131,7 +130,8 @@ class RobotKernel:
         )
         M = self.Ht @ data.M @ self.H
         h = self.Ht @ data.nle
-        pin.forwardKinematics(model, data, qf, vf, self._zero_a)
+        # computeAllTerms ran RNEA at zero joint acceleration: data.v and data.a are what the
+        # frames' classical accelerations (J_dot v) need; no second kinematics pass.
         X = np.concatenate(
             (
                 pin.updateFramePlacement(model, data, ee).translation,

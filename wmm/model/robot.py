@@ -154,6 +154,7 @@ class Robot:
         self._B = self._build_input_matrix()
         self._B.setflags(write=False)
         self._zero_full_v = np.zeros(model.nv)
+        self._arm_limits = self._limits()
 
     # ------------------------------------------------------------------ build
     @classmethod
@@ -245,13 +246,13 @@ class Robot:
 
     @property
     def arm_lower(self) -> np.ndarray:
-        """(n_arm,) lower arm joint limits from the URDF [rad or m] (-pi for continuous)."""
-        return self._limits()[0]
+        """(n_arm,) read-only lower arm joint limits from the URDF [rad or m] (-pi for continuous)."""
+        return self._arm_limits[0]
 
     @property
     def arm_upper(self) -> np.ndarray:
-        """(n_arm,) upper arm joint limits from the URDF [rad or m] (+pi for continuous)."""
-        return self._limits()[1]
+        """(n_arm,) read-only upper arm joint limits from the URDF [rad or m] (+pi for continuous)."""
+        return self._arm_limits[1]
 
     def _limits(self) -> tuple[np.ndarray, np.ndarray]:
         lo = np.where(self._arm_cont, -np.pi, self.model.lowerPositionLimit[self._arm_iq])

@@ -118,12 +118,13 @@ class PotentialField:
             raise PlanningError("the robot geometry was built for another Robot instance")
         self.params = params or PotentialParams()
         model = robot.model
-        self._data = model.createData()
-        self._frame_of_body = [model.getFrameId(b, pin.BODY) for b in self.geometry.body_names]
+        frames = [model.getFrameId(b, pin.BODY) for b in self.geometry.body_names]
         carried = {robot._root, *robot._wheel_ids}  # the platform and its wheels
-        self._on_platform = np.array(
-            [model.frames[f].parentJoint in carried for f in self._frame_of_body]
-        )
+        self._on_platform = np.array([model.frames[f].parentJoint in carried for f in frames])
+        self._elements_per_body = np.bincount(
+            self.geometry.body_of_element, minlength=self.geometry.n_bodies
+        ).astype(float)
+        self._ee, self._pc = robot.ee_frame_id, robot.platform_frame_id
 
     # ----------------------------------------------------------- attraction
     def attraction(
@@ -153,15 +154,14 @@ class PotentialField:
     def attachment_weights(self, q: np.ndarray) -> np.ndarray:
         """(n_bodies,) weight ``w_b`` of each body on the end-effector point at ``q`` (module
         docstring); places the bodies at ``q``."""
+        _, w = self.place_bodies(q, None)
+        return w
+
+    def _weights(self, translations: np.ndarray, X: np.ndarray) -> np.ndarray:
         geom = self.geometry
-        geom.update(q)
-        X = self.robot.task_position(q)
-        placements = geom.element_placements()
         centres = np.zeros((geom.n_bodies, 3))
-        counts = np.zeros(geom.n_bodies)
-        np.add.at(centres, geom.body_of_element, placements[:, :3, 3])
-        np.add.at(counts, geom.body_of_element, 1.0)
-        centres /= counts[:, None]
+        np.add.at(centres, geom.body_of_element, translations)
+        centres /= self._elements_per_body[:, None]
         reach = max(float(np.linalg.norm(X[:2] - X[3:])), 1e-3)
         w = np.clip(np.linalg.norm(centres[:, :2] - X[3:], axis=1) / reach, 0.0, 1.0)
         w[self._on_platform] = 0.0
@@ -216,25 +216,25 @@ class PotentialField:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Place the bodies at ``q``, then translate each with its point to ``X_plan``.
 
+        One forward-kinematics pass and one refit of the broad-phase tree.
         Returns ``(X at which the bodies now are, attachment weights)``: the
         weights are computed at ``q`` (unshifted) and are what
         :meth:`repulsion` must use for its gradient to be exact.
         """
-        w = self.attachment_weights(q)
-        X_q = self.robot.task_position(q)
-        if X_plan is None:
-            return X_q, w
-        d_e = X_plan[:3] - X_q[:3]
-        d_c = np.array([X_plan[3] - X_q[3], X_plan[4] - X_q[4], 0.0])
-        if float(d_e @ d_e + d_c @ d_c) > 0.0:
-            model, data = self.robot.model, self._data
-            pin.framesForwardKinematics(model, data, self.robot.full_configuration(q))
-            for b, body in enumerate(self.geometry.body_names):
-                oMb = data.oMf[self._frame_of_body[b]]
-                T = oMb.homogeneous.copy()
-                T[:3, 3] += w[b] * d_e + (1.0 - w[b]) * d_c
-                self.geometry.set_body_placement(body, T)
-        return np.array(X_plan, dtype=float), w
+        geom = self.geometry
+        R, p, data = geom.element_poses(q)
+        oMf = data.oMf
+        X_q = np.concatenate([oMf[self._ee].translation, oMf[self._pc].translation[:2]])
+        w = self._weights(p, X_q)
+        X = X_q
+        if X_plan is not None:
+            X = np.array(X_plan, dtype=float)
+            d_e = X[:3] - X_q[:3]
+            d_c = np.array([X[3] - X_q[3], X[4] - X_q[4], 0.0])
+            we = w[geom.body_of_element][:, None]
+            p = p + we * d_e + (1.0 - we) * d_c
+        geom.set_element_poses(R, p)
+        return X, w
 
     def evaluate(
         self,

@@ -60,7 +60,7 @@ import numpy as np
 from ..control.computed_torque import ControlOutput, TaskReference
 from ..errors import PlanningError
 from ..params import PlannerParams
-from ..sim.simulator import StopSimulation
+from ..signals import StopSimulation
 from .field import FieldEvaluation, PotentialField
 
 __all__ = ["GAEvent", "PathGenerator", "PlannerLog", "PlanningStop", "StallReport"]
@@ -216,7 +216,8 @@ class PathGenerator:
         self._t_prev: float | None = None
         self._t_next = 0.0
         self._period = 1.0 / self.params.rate
-        self._progress: deque[tuple[float, float]] = deque()
+        self._progress: deque[tuple[float, float]] = deque()  # (t, distance) in the window
+        self._progress_min: deque[tuple[float, float]] = deque()  # its running minimum
         self._small_grad_since: float | None = None
         self._goal_since: float | None = None
         self._last_ga = -math.inf
@@ -324,14 +325,21 @@ class PathGenerator:
                 self.run_ga(t, q, self._state.X_d[:3], "singularity")
             elif near_limit:
                 self.run_ga(t, q, self._state.X_d[:3], "joint limit")
-        self._check_end(t, ev, grad, self.robot.ee_position(q))
+        # The robot's end-effector: from the controller's last output (one control period old).
+        if last is not None:
+            ee, ee_speed = np.asarray(last.X[:3]), float(np.linalg.norm(last.X_dot[:3]))
+        else:
+            ee, ee_speed = self.robot.ee_position(q), float(np.linalg.norm(self._state.Xd_dot[:3]))
+        self._check_end(t, ev, grad, ee, ee_speed)
 
-    def _check_end(self, t: float, ev: FieldEvaluation, grad: np.ndarray, ee: np.ndarray) -> None:
+    def _check_end(
+        self, t: float, ev: FieldEvaluation, grad: np.ndarray, ee: np.ndarray, ee_speed: float
+    ) -> None:
         p = self.params
         ee_dist = float(np.linalg.norm(ee - self.goal[:3]))
         rho = ev.rho_rt
-        # Goal: the robot's end-effector within tolerance and the reference slow, for goal_hold.
-        slow = float(np.linalg.norm(self._state.Xd_dot[:3])) < 0.01
+        # Goal: the robot's end-effector within tolerance and slow (< 1 cm/s), for goal_hold.
+        slow = ee_speed < 0.01
         if ee_dist < p.goal_tolerance and slow:
             if self._goal_since is None:
                 self._goal_since = t
@@ -354,14 +362,17 @@ class PathGenerator:
         else:
             self._small_grad_since = None
         # No progress: the distance to the goal must fall within the window.
-        self._progress.append((t, rho))
-        while self._progress and self._progress[0][0] < t - p.stall_window:
-            self._progress.popleft()
-        t0, rho0 = self._progress[0]
-        if (
-            t - t0 >= p.stall_window - self._period
-            and rho0 - min(r for _, r in self._progress) < p.stall_progress
-        ):
+        window, mins = self._progress, self._progress_min
+        window.append((t, rho))
+        while mins and mins[-1][1] >= rho:  # a monotonic deque: its front is the window's minimum
+            mins.pop()
+        mins.append((t, rho))
+        while window[0][0] < t - p.stall_window:
+            window.popleft()
+        while mins[0][0] < t - p.stall_window:
+            mins.popleft()
+        t0, rho0 = window[0]
+        if t - t0 >= p.stall_window - self._period and rho0 - mins[0][1] < p.stall_progress:
             self._stall(t, ev, "no progress")
 
     def _stall(self, t: float, ev: FieldEvaluation, kind: str) -> None:

@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..control.computed_torque import ControlOutput
-from ..sim.simulator import StopSimulation
+from ..signals import StopSimulation
 from .generator import PathGenerator
 
 __all__ = ["KinematicRun", "run_kinematic"]

@@ -3,7 +3,9 @@
 from .plots import PLOT_FILES, PlotData, write_plots
 from .save import obstacle_to_dict, plot_data, save_outcome, scenario_record
 from .writer import (
+    RESULT_MARKERS,
     atomic_output_dir,
+    check_output_dir,
     read_trajectory_csv,
     trajectory_columns,
     write_json,
@@ -12,8 +14,10 @@ from .writer import (
 
 __all__ = [
     "PLOT_FILES",
+    "RESULT_MARKERS",
     "PlotData",
     "atomic_output_dir",
+    "check_output_dir",
     "obstacle_to_dict",
     "plot_data",
     "read_trajectory_csv",

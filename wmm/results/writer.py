@@ -23,7 +23,9 @@ import numpy as np
 from ..errors import WmmError
 
 __all__ = [
+    "RESULT_MARKERS",
     "atomic_output_dir",
+    "check_output_dir",
     "read_trajectory_csv",
     "trajectory_columns",
     "write_json",
@@ -31,17 +33,54 @@ __all__ = [
 ]
 
 
+#: The files that make a folder a results folder of ``wmm run``: only such a
+#: folder (or an empty one) is replaced by a new run.
+RESULT_MARKERS = ("summary.json", "scenario.json")
+
+
+def check_output_dir(out: str | Path) -> Path:
+    """Check, before any work, that ``out`` can receive a run's results.
+
+    ``out`` may not exist yet (its nearest existing parent must be a writable
+    folder), be empty, or be an earlier results folder (it holds
+    :data:`RESULT_MARKERS`); anything else is refused, so that a run never
+    deletes files it did not write.
+
+    Raises:
+        WmmError: naming the folder and the problem.
+    """
+    out = Path(out).resolve()
+    if out.exists():
+        if not out.is_dir():
+            raise WmmError(f"the output path {out} exists and is not a folder")
+        entries = sorted(p.name for p in out.iterdir())
+        if entries and not all((out / m).is_file() for m in RESULT_MARKERS):
+            shown = ", ".join(entries[:5]) + (" ..." if len(entries) > 5 else "")
+            raise WmmError(
+                f"refusing to replace {out}: it is not empty and not a wmm results folder (it holds {shown}); "
+                "choose another --out folder"
+            )
+    parent = out.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise WmmError(f"cannot write the results: {parent} is not a writable folder")
+    return out
+
+
 @contextlib.contextmanager
 def atomic_output_dir(out: str | Path) -> Iterator[Path]:
-    """Yield a temporary folder; on success it becomes ``out`` (replacing it), else it is removed."""
-    out = Path(out).resolve()
+    """Yield a temporary folder; on success it becomes ``out`` (replacing it), else it is removed.
+
+    ``out`` must pass :func:`check_output_dir`: an existing folder is replaced only
+    when it is empty or an earlier results folder.
+    """
+    out = check_output_dir(out)
     parent = out.parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise WmmError(f"cannot create the output folder {parent}: {exc}") from exc
-    if out.exists() and not out.is_dir():
-        raise WmmError(f"the output path {out} exists and is not a folder")
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
     umask = os.umask(0)
     os.umask(umask)

@@ -51,6 +51,22 @@ def reach_envelope(robot: Robot, samples: int = 4000, seed: int = 0) -> tuple[fl
     return float(z.min()), float(z.max()), float(r.max())
 
 
+#: [m] height at which a platform target is tested against the obstacles (a wheel centre).
+_PLATFORM_HEIGHT = 0.1
+
+
+def _check_free(
+    sc: Scenario, scene: Scene, geometry: RobotGeometry, q: np.ndarray, key: str, what: str
+) -> None:
+    report = scene.distances(geometry, q, max_distance=1e-9)
+    if report.collision:
+        pair = min(report.pairs, key=lambda p: p.distance)
+        raise sc.error(
+            key,
+            f"{what} obstacles[{pair.obstacle_index}]: its {pair.body} penetrates it by {-pair.distance:.3f} m",
+        )
+
+
 def _robot(sc: Scenario) -> Robot:
     spec = sc.robot
     try:
@@ -113,15 +129,38 @@ def build(sc: Scenario) -> Built:
         geometry = RobotGeometry(robot, exclude=sc.robot.collision_exclude)
     except ModelError as exc:
         raise sc.error("robot.collision_exclude", str(exc)) from exc
+    # Collisions are checked on every body, also those left out of the potential field.
+    every_body = geometry if not sc.robot.collision_exclude else RobotGeometry(robot)
+    ds = sc.desired_start
+    X0 = robot.task_position(q0)
+    X_start = np.concatenate(
+        [
+            X0[:3] if ds.ee is None else np.array(ds.ee),
+            X0[3:] if ds.platform is None else np.array(ds.platform),
+        ]
+    )
+    phi_start = float(q0[2] if ds.heading is None else ds.heading)
     if sc.obstacles:
-        report = scene.distances(geometry, q0, max_distance=1e-9)
-        if report.collision:
-            pair = min(report.pairs, key=lambda p: p.distance)
-            raise sc.error(
-                "start",
-                f"the robot starts inside obstacles[{pair.obstacle_index}]: its {pair.body} penetrates it by "
-                f"{-pair.distance:.3f} m",
+        _check_free(sc, scene, every_body, q0, "start", "the robot starts inside")
+        if ds.platform is not None or ds.heading is not None:
+            q_ds = np.concatenate([X_start[3:], [phi_start], q0[3:]])
+            _check_free(
+                sc,
+                scene,
+                every_body,
+                q_ds,
+                "desired_start.platform" if ds.platform is not None else "desired_start.heading",
+                "the desired start (the start posture at the desired platform and heading) puts the robot inside",
             )
+        for k, obstacle in enumerate(sc.obstacles):
+            if ds.ee is not None and obstacle.distance_to_point(np.array(ds.ee)) <= 0.0:
+                raise sc.error("desired_start.ee", f"{list(ds.ee)} is inside obstacles[{k}]")
+            if sc.target.platform is not None:
+                p = np.array([*sc.target.platform, _PLATFORM_HEIGHT])
+                if obstacle.distance_to_point(p) <= 0.0:
+                    raise sc.error(
+                        "target.platform", f"{list(sc.target.platform)} is inside obstacles[{k}]"
+                    )
     # Target: within the sampled reach of the arm, and not inside an obstacle.
     target = np.array(sc.target.ee)
     z_lo, z_hi, reach = reach_envelope(robot)
@@ -141,13 +180,4 @@ def build(sc: Scenario) -> Built:
                 "target.platform",
                 f"is {np.linalg.norm(p - target[:2]):.3f} m from the end-effector target, beyond the arm's reach ({reach:.3f} m)",
             )
-    ds = sc.desired_start
-    X0 = robot.task_position(q0)
-    X_start = np.concatenate(
-        [
-            X0[:3] if ds.ee is None else np.array(ds.ee),
-            X0[3:] if ds.platform is None else np.array(ds.platform),
-        ]
-    )
-    phi_start = float(q0[2] if ds.heading is None else ds.heading)
     return Built(robot, q0, scene, geometry, X_start, phi_start)

@@ -1,6 +1,7 @@
 """Safe YAML loading that remembers where each key is.
 
-:func:`load_yaml` returns the data (``yaml.safe_load``: no Python objects) and
+:func:`load_yaml` returns the data (a ``yaml.SafeLoader``: no Python objects;
+a key given twice in a mapping is an error, not a silent override) and
 a map from dotted key paths (``obstacles[2].radius``) to 1-based line numbers,
 so that validation errors can name the line. Parser errors are re-raised as
 :class:`~wmm.errors.ScenarioError` with the file and line.
@@ -32,6 +33,30 @@ def _walk(node: yaml.Node, prefix: str, out: dict[str, int]) -> None:
             _walk(item, path, out)
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that refuses a key given twice in one mapping (YAML would keep the last)."""
+
+
+def _construct_unique_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False):
+    seen: dict = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                "while reading a mapping",
+                node.start_mark,
+                f"key {key!r} is given twice (first on line {seen[key]}); the second would silently win",
+                key_node.start_mark,
+            )
+        seen[key] = key_node.start_mark.line + 1
+    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(
+    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping
+)
+
+
 def key_lines(text: str) -> dict[str, int]:
     """Dotted key path -> line number for a YAML document (empty if it does not compose)."""
     try:
@@ -59,7 +84,7 @@ def load_yaml(path: str | Path) -> tuple[Any, dict[str, int]]:
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"cannot read the file: {exc}", path=str(path)) from exc
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader: no Python objects
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = None if mark is None else mark.line + 1

@@ -259,6 +259,7 @@ def _closest(word: str, choices: tuple[str, ...]) -> str | None:
 
 
 _FIELD_IN_MESSAGE = re.compile(r"\b\w+Params\.(\w+)\b")
+_SAFE_NAME = re.compile(r"[A-Za-z0-9._-]+")
 
 
 def _params(
@@ -394,6 +395,11 @@ def parse_scenario(
         )
     top = ctx.mapping(data, "", TOP_KEYS, ("robot", "start", "target"))
     name = ctx.string(top.get("name", Path(path_s).stem if path_s else "scenario"), "name")
+    if not _SAFE_NAME.fullmatch(name) or name in (".", ".."):
+        raise ctx.error(
+            "name",
+            f"{name!r} must be a plain file name (letters, digits, '.', '_', '-'): it names the results folder",
+        )
     description = top.get("description", "")
     if not isinstance(description, str):
         raise ctx.error("description", f"must be a string, got {_kind(description)}")

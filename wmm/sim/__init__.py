@@ -1,6 +1,7 @@
 """The simulation layer: closed-loop RK4 integration of the reduced dynamics."""
 
-from .simulator import ReferenceSource, Simulator, StopSimulation
+from ..signals import StopSimulation
+from .simulator import ReferenceSource, Simulator
 from .trajectory import STATUSES, Trajectory
 
 __all__ = ["STATUSES", "ReferenceSource", "Simulator", "StopSimulation", "Trajectory"]

@@ -41,26 +41,12 @@ from ..errors import ControlError, SimulationError
 from ..model.kernel import RobotKernel
 from ..model.robot import Robot
 from ..params import SimParams
+from ..signals import StopSimulation
 from .trajectory import Trajectory
 
 __all__ = ["ReferenceSource", "Simulator", "StopSimulation"]
 
 log = logging.getLogger(__name__)
-
-
-class StopSimulation(Exception):
-    """Raised by a reference source or callback to end a run early.
-
-    Args:
-        reason: why (goes to :attr:`Trajectory.reason`).
-        diverged: True if the run failed (status ``diverged``), False for a
-            normal end (status ``stopped``).
-    """
-
-    def __init__(self, reason: str, diverged: bool = False) -> None:
-        super().__init__(reason)
-        self.reason = reason
-        self.diverged = diverged
 
 
 class ReferenceSource(Protocol):
