@@ -477,3 +477,27 @@ def test_report_fields(paper_robot, paper_geometry):
             a[0] = 1.0
     pairs = [(p.body_index, p.obstacle_index) for p in report.pairs]
     assert pairs == sorted(pairs)
+
+
+def test_ground_distance_matches_fcl_to_a_slab(paper_robot, tiago, rng):
+    """The exact lowest point of every element equals FCL's distance to a slab under z = 0."""
+    from wmm.collision import Box, RobotGeometry, Scene, ground_distances
+
+    slab = Scene([Box((0.0, 0.0, -50.0), (1000.0, 1000.0, 100.0))])
+    checked = 0
+    for robot in (paper_robot, tiago):
+        geometry = RobotGeometry(robot)
+        for _ in range(10):
+            q = robot.random_configuration(rng)
+            q[2] = rng.uniform(-np.pi, np.pi)
+            R, p, _ = geometry.element_poses(q)
+            ground = ground_distances(geometry, R, p)
+            geometry.set_element_poses(R, p)
+            report = slab.distances(geometry, None, max_distance=np.inf)
+            for pair in report.pairs:
+                d = ground.distance[pair.body_index]
+                if d > 1e-3:  # above the ground: FCL's distance is the height of the lowest point
+                    assert abs(pair.distance - d) < 2e-5, (robot.name, pair.body, pair.distance, d)
+                    assert abs(ground.point[pair.body_index][2] - d) < 1e-9
+                    checked += 1
+    assert checked > 50

@@ -21,9 +21,14 @@ def _random_reference(rng, X):
     )
 
 
-def _regular_configuration(robot, rng, sigma=0.02):
+def _regular_configuration(robot, rng, sigma=0.02, margin=None):
+    """A random q with sigma_min(J) > sigma; with ``margin`` [rad or m], the arm
+    joints also keep that far from their limits."""
     while True:
         q = robot.random_configuration(rng)
+        if margin is not None:
+            lo, hi = robot.arm_lower + margin, robot.arm_upper - margin
+            q[3:] = np.clip(q[3:], np.minimum(lo, hi), np.maximum(lo, hi))
         if np.linalg.svd(robot.task_jacobian(q), compute_uv=False)[-1] > sigma:
             return q
 
@@ -73,11 +78,31 @@ def test_eq22_form(paper_robot, rng):
 def test_holding_still_needs_only_gravity(any_robot, rng):
     robot = any_robot
     ctrl = ComputedTorqueController(robot)
-    q = _regular_configuration(robot, rng)
+    # Away from the joint limits (within them the null-space limit spring acts).
+    q = _regular_configuration(robot, rng, margin=2 * ctrl.params.limit_margin)
     ref = TaskReference(robot.task_position(q), np.zeros(5), np.zeros(5))
     out = ctrl.compute(q, np.zeros(robot.nv), ref)
     assert_close(out.tau, robot.gravity(q), atol=1e-9, what="tau at rest")
     assert_close(out.e, np.zeros(5), atol=1e-12)
+
+
+def test_joint_limit_spring_acts_in_the_null_space(tiago, rng):
+    """A redundant arm held still past its limit margin is pushed back inside,
+    without disturbing the task (Eq. 23 still holds: X_ddot = 0 at rest)."""
+    robot = tiago
+    ctrl = ComputedTorqueController(robot)
+    plant = RobotKernel(robot)
+    m = ctrl.params.limit_margin
+    q = _regular_configuration(robot, rng, margin=2 * m)
+    j = int(np.argmax(robot.arm_upper - robot.arm_lower < 10.0))  # a bounded joint
+    q[3 + j] = robot.arm_upper[j] - 0.2 * m  # inside the margin band, near the upper limit
+    ref = TaskReference(robot.task_position(q), np.zeros(5), np.zeros(5))
+    v = np.zeros(robot.nv)
+    out = ctrl.compute(q, v, ref)
+    v_dot = plant.forward_dynamics(q, v, out.tau)
+    x_ddot = robot.task_jacobian(q) @ v_dot  # + J_dot v = 0 at rest
+    assert_close(x_ddot, np.zeros(5), atol=1e-8, what="task acceleration at rest")
+    assert v_dot[2 + j] < -1e-3, f"joint {j} not pushed back from its upper limit: {v_dot[2 + j]}"
 
 
 def test_critically_damped_gains():

@@ -173,18 +173,23 @@ Q_START = np.array([-2.2, -4.5, 0.0, 0.0, -np.arcsin(0.1), -np.pi + 2 * np.arcsi
 
 @pytest.fixture(scope="module")
 def paper_plan(paper_robot):
-    """The paper's scenario, planned kinematically, with the GA's placements given as offsets
-    (the GA itself is tested in test_redundancy.py and with the planner in test_scenario)."""
-    goal = np.array(
-        [6.5, 14.0, 0.7, 6.108, 13.949]
-    )  # platform target: the GA's placement at the target
-    planner = _planner(
-        paper_robot,
-        TABLE_III,
+    """The paper's scenario, planned kinematically (an ideal tracker instead of the dynamics),
+    with the GA at the start and during the motion, as in Section 3. The platform target is the
+    GA's placement for the target (test_redundancy.py checks that placement)."""
+    from wmm.redundancy import RedundancyResolver
+
+    goal = np.array([6.5, 14.0, 0.7, 6.108, 13.949])
+    scene, geometry = Scene(TABLE_III), RobotGeometry(paper_robot)
+    ga = RedundancyResolver(
+        paper_robot, clearance=lambda Q: scene.clearances(geometry, Q, max_distance=1.1)
+    )
+    field = PotentialField(paper_robot, scene, geometry)
+    planner = PathGenerator(
+        field,
         goal,
         np.array([-2.0, -4.0, 0.5, -2.0, -4.0]),
         np.pi / 2,
-        np.array([-0.1, -0.36]),
+        solver=lambda q, x, travel=None: ga.solve(q, x, travel=travel),
     )
     return planner, run_kinematic(planner, Q_START, duration=100.0, dt=0.01)
 
@@ -254,3 +259,24 @@ def test_u_shaped_obstacle_ends_in_a_stall_report(paper_robot):
     assert np.linalg.norm(report.attractive_force) > 0.1
     # Stopped short of the U's base, outside the obstacles.
     assert run.X[-1, 0] < 3.0 and run.clearance.min() > 0.0
+
+
+def test_ground_repulsion_gradient_and_effect(paper_robot, rng):
+    """The ground acts on the arm's bodies like an obstacle: its gradient (exact distances)
+    matches finite differences and pushes z_e up; the platform is not repelled by it."""
+    field = PotentialField(paper_robot, Scene([]), RobotGeometry(paper_robot))
+    q = np.array([0.0, 0.0, 0.0, 0.0, -0.35, -0.2])  # the end-effector low, near the floor
+    X = paper_robot.task_position(q)
+    assert 0.0 < X[2] - 0.04 < field.params.ground_rho_0  # the ee sphere within rho_0 of the ground
+    goal = X + np.array([2.0, 1.0, 0.3, 2.0, 1.0])
+    for _ in range(5):
+        X_plan = X + 0.01 * rng.normal(size=5)
+        ev = field.evaluate(q, goal, None, X_plan)
+        assert 0.0 < ev.ground_clearance < field.params.ground_rho_0
+        fd = _fd_gradient(field, q, goal, None, X_plan, h=1e-5)
+        assert_close(ev.grad, fd, atol=1e-6 * np.abs(fd).max(), what="grad U with the ground")
+        assert ev.grad_rep[2] < 0.0  # -grad: a push upwards
+    off = PotentialField(
+        paper_robot, Scene([]), RobotGeometry(paper_robot), PotentialParams(ground_rho_0=0.0)
+    )
+    assert off.evaluate(q, goal).U_rep == 0.0

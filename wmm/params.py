@@ -73,6 +73,10 @@ class ControlParams:
         null_damping: [1/s] rate damping of the null-space motion of redundant
             robots (TIAGo): ``v_dot_0 = -null_damping v - null_stiffness (q - q_rest)``.
         null_stiffness: [1/s^2] stiffness of the null-space pull towards the rest posture.
+        limit_margin: [rad or m] the null-space term pushes a joint back when it
+            comes this close to a URDF limit (redundant robots only).
+        limit_stiffness: [1/s^2] stiffness of that push: 25 times the posture
+            pull, so that within the margin the limit wins over the rest posture.
         torque_limits: clip the torques to the URDF's effort limits (and flag it).
     """
 
@@ -82,11 +86,20 @@ class ControlParams:
     damping_max: float = 0.01
     null_damping: float = 4.0
     null_stiffness: float = 4.0
+    limit_margin: float = 0.05
+    limit_stiffness: float = 400.0
     torque_limits: bool = False
 
     def __post_init__(self) -> None:
         _positive(self, "omega_n", "zeta", "sigma_threshold", "damping_max")
-        _positive(self, "null_damping", "null_stiffness", allow_zero=True)
+        _positive(
+            self,
+            "null_damping",
+            "null_stiffness",
+            "limit_margin",
+            "limit_stiffness",
+            allow_zero=True,
+        )
         if not isinstance(self.torque_limits, bool):
             raise ConfigurationError(
                 f"ControlParams.torque_limits must be true or false, got {self.torque_limits!r}"
@@ -198,11 +211,14 @@ class GAParams:
             value = getattr(self, name)
             if not (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
                 raise ConfigurationError(f"GAParams.{name} must be an integer >= 0, got {value!r}")
-        if self.pop_size < 4:
-            raise ConfigurationError(f"GAParams.pop_size must be >= 4, got {self.pop_size}")
-        if self.max_generations < 1:
+        # Upper bounds: a population of 10^8 would fill the machine's memory before it failed.
+        if not 4 <= self.pop_size <= 10_000:
             raise ConfigurationError(
-                f"GAParams.max_generations must be >= 1, got {self.max_generations}"
+                f"GAParams.pop_size must be between 4 and 10000, got {self.pop_size}"
+            )
+        if not 1 <= self.max_generations <= 100_000:
+            raise ConfigurationError(
+                f"GAParams.max_generations must be between 1 and 100000, got {self.max_generations}"
             )
         _positive(
             self,
@@ -240,6 +256,11 @@ class PotentialParams:
             given). 2 m: twice the arm's reach, so the placement the GA finds
             around the current end-effector is always within it.
         repulsion: ``"ge_cui"`` (Eq. 14 with rho_RT^n) or ``"classic"`` (n = 0).
+        ground_rho_0: [m] influence distance of the ground plane z = 0 on the
+            arm's bodies (Eq. 14 with the ground as the obstacle); 0 turns it
+            off. 0.1: the paper's end-effector works 0.4-0.7 m above the ground,
+            out of reach of it, and a target near the floor stays reachable
+            (the rho_RT^n factor).
     """
 
     xi: float = 0.5
@@ -251,10 +272,11 @@ class PotentialParams:
     rho_0: float = 1.0
     D: float = 2.0
     repulsion: str = "ge_cui"
+    ground_rho_0: float = 0.1
 
     def __post_init__(self) -> None:
         _positive(self, "xi", "eta", "m1", "m2", "rho_0", "D")
-        _positive(self, "xi_ga", "n", allow_zero=True)
+        _positive(self, "xi_ga", "n", "ground_rho_0", allow_zero=True)
         if self.repulsion not in ("ge_cui", "classic"):
             raise ConfigurationError(
                 f"PotentialParams.repulsion must be 'ge_cui' or 'classic', got {self.repulsion!r}"

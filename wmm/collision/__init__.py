@@ -23,6 +23,13 @@ See docs/collision.md.
 """
 
 from .convex import ConvexHull, load_convex_hull
+from .ground import (
+    GroundDistances,
+    ground_bodies,
+    ground_clearances,
+    ground_distances,
+    platform_bodies,
+)
 from .obstacles import DEFAULT_CYLINDER_HEIGHT, Box, Cylinder, Mesh, Obstacle, Sphere
 from .results import DistanceReport, PairDistance
 from .robot_geometry import CollisionElement, RobotGeometry
@@ -35,11 +42,16 @@ __all__ = [
     "ConvexHull",
     "Cylinder",
     "DistanceReport",
+    "GroundDistances",
     "Mesh",
     "Obstacle",
     "PairDistance",
     "RobotGeometry",
     "Scene",
     "Sphere",
+    "ground_bodies",
+    "ground_clearances",
+    "ground_distances",
     "load_convex_hull",
+    "platform_bodies",
 ]

@@ -32,11 +32,14 @@ inertia-weighted: the torque is still dynamically exact for the chosen
 :math:`\dot v`, only the choice of :math:`\dot v` among those that realise
 :math:`a_x` is kinematic.
 
-**Redundancy.** For a wide J the null space is used for posture damping:
-:math:`\dot v \mathrel{+}= (I - J^\# J)\,\dot v_0`,
-:math:`\dot v_0 = -k_d v - k_p^{null} (q_{arm} - q_{rest})` on the arm joints
-(the rate damping also on the wheels), so that self-motions (TIAGo's head and
-elbow) do not drift.
+**Redundancy.** For a wide J the null space is used for posture damping and
+joint-limit avoidance: :math:`\dot v \mathrel{+}= (I - J^\# J)\,\dot v_0`,
+:math:`\dot v_0 = -k_d v - k_p^{null} (q_{arm} - q_{rest}) - k_{lim} (q_{arm} - \mathrm{clip}(q_{arm}))`
+on the arm joints (the rate damping also on the wheels), the clip being to the
+limits less ``limit_margin``; so self-motions (TIAGo's head and elbow) do not
+drift and the spare joints keep away from their limits. A robot without
+redundancy (the paper's: 5 inputs, 5 task coordinates) has no null space: its
+posture follows from the task, and the planner keeps it (docs/planning.md).
 """
 
 from __future__ import annotations
@@ -150,6 +153,9 @@ class ComputedTorqueController:
         self.torque_limit = np.array(limit, dtype=float)
         B = robot.input_matrix
         self._B_inv = None if np.array_equal(B, np.eye(robot.nv)) else np.linalg.inv(B)
+        m = self.params.limit_margin
+        lo, hi = robot.arm_lower + m, robot.arm_upper - m
+        self._limit_lo, self._limit_hi = np.minimum(lo, hi), np.maximum(lo, hi)
         self._kp = self.gains.kp
         self._kv = self.gains.kv
         self._thr = self.params.sigma_threshold
@@ -226,6 +232,11 @@ class ComputedTorqueController:
                     self.rest_posture = np.array(q[3:], dtype=float)
                 v0 = -self.params.null_damping * v
                 v0[2:] -= self.params.null_stiffness * (q[3:] - self.rest_posture)
+                # Joint limits: a stiff spring back into [lower + margin, upper - margin].
+                arm = q[3:]
+                v0[2:] -= self.params.limit_stiffness * (
+                    arm - np.clip(arm, self._limit_lo, self._limit_hi)
+                )
                 y0, _ = lapack.dpotrs(c, J @ v0)
                 v_dot = v_dot + v0 - J.T @ y0
 

@@ -49,9 +49,15 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-import pinocchio as pin
 
-from ..collision import DistanceReport, RobotGeometry, Scene
+from ..collision import (
+    DistanceReport,
+    RobotGeometry,
+    Scene,
+    ground_bodies,
+    ground_distances,
+    platform_bodies,
+)
 from ..errors import PlanningError
 from ..model.robot import Robot
 from ..params import PotentialParams
@@ -72,6 +78,8 @@ class FieldEvaluation(NamedTuple):
         distances: the FCL report (pairs within rho_0).
         ga_active: the temporary target's term of Eq. (13) is active.
         rho_rt: [m] distance of X to the goal.
+        ground_clearance: [m] height of the arm's lowest point above the ground
+            plane (``inf`` when the ground is off or the robot has no arm body).
     """
 
     X: np.ndarray
@@ -82,6 +90,7 @@ class FieldEvaluation(NamedTuple):
     distances: DistanceReport
     ga_active: bool
     rho_rt: float
+    ground_clearance: float = float("inf")
 
     @property
     def grad(self) -> np.ndarray:
@@ -117,14 +126,13 @@ class PotentialField:
         if self.geometry.robot is not robot:
             raise PlanningError("the robot geometry was built for another Robot instance")
         self.params = params or PotentialParams()
-        model = robot.model
-        frames = [model.getFrameId(b, pin.BODY) for b in self.geometry.body_names]
-        carried = {robot._root, *robot._wheel_ids}  # the platform and its wheels
-        self._on_platform = np.array([model.frames[f].parentJoint in carried for f in frames])
+        self._on_platform = platform_bodies(self.geometry)
         self._elements_per_body = np.bincount(
             self.geometry.body_of_element, minlength=self.geometry.n_bodies
         ).astype(float)
         self._ee, self._pc = robot.ee_frame_id, robot.platform_frame_id
+        self._arm_bodies = ground_bodies(self.geometry)  # the bodies the ground repels
+        self._placed: tuple[np.ndarray, np.ndarray] | None = None
 
     # ----------------------------------------------------------- attraction
     def attraction(
@@ -210,6 +218,28 @@ class PotentialField:
             grad += c_rt * diff / rho_rt
         return U, grad, report, rho_rt
 
+    def ground_repulsion(
+        self, X: np.ndarray, goal: np.ndarray, weights: np.ndarray
+    ) -> tuple[float, np.ndarray, float]:
+        """Eq. (14) with the ground plane as the obstacle, for the arm's bodies as placed:
+        ``(U, grad (5,), smallest ground clearance)``. The normal is ``+z``: it moves z_e only."""
+        p = self.params
+        if p.ground_rho_0 <= 0.0 or not self._arm_bodies.any():
+            return 0.0, np.zeros(5), float("inf")
+        R, t = self._placed
+        ground = ground_distances(self.geometry, R, t).distance
+        diff = X - goal
+        rho_rt = float(np.linalg.norm(diff))
+        U, grad, c_rt = 0.0, np.zeros(5), 0.0
+        for b in np.flatnonzero(self._arm_bodies):
+            term = repulsive(float(ground[b]), rho_rt, p.eta, p.ground_rho_0, p.rt_exponent)
+            U += term.value
+            grad[2] += weights[b] * term.d_rho
+            c_rt += term.d_rho_rt
+        if rho_rt > 0.0 and c_rt != 0.0:
+            grad += c_rt * diff / rho_rt
+        return U, grad, float(ground[self._arm_bodies].min())
+
     # ----------------------------------------------------------------- total
     def place_bodies(
         self, q: np.ndarray, X_plan: np.ndarray | None
@@ -234,6 +264,7 @@ class PotentialField:
             we = w[geom.body_of_element][:, None]
             p = p + we * d_e + (1.0 - we) * d_c
         geom.set_element_poses(R, p)
+        self._placed = (R, p)
         return X, w
 
     def evaluate(
@@ -264,11 +295,14 @@ class PotentialField:
         X, w = self.place_bodies(q, None if X_plan is None else np.asarray(X_plan, dtype=float))
         U_att, g_att, active = self.attraction(X, goal, ga_offset)
         U_rep, g_rep, report, rho_rt = self.repulsion(None, X, goal, w)
+        U_gnd, g_gnd, ground = self.ground_repulsion(X, goal, w)
+        U_rep += U_gnd
+        g_rep = g_rep + g_gnd
         if not (math.isfinite(U_att) and math.isfinite(U_rep)):
             raise PlanningError(
                 f"the potential is not finite at q = {q} (U_att = {U_att}, U_rep = {U_rep})"
             )
-        return FieldEvaluation(X, U_att, U_rep, g_att, g_rep, report, active, rho_rt)
+        return FieldEvaluation(X, U_att, U_rep, g_att, g_rep, report, active, rho_rt, ground)
 
     def potential(
         self,

@@ -28,8 +28,9 @@ constraint, Eq. (5):
 :math:`\dot\varphi_d = (\dot y_{cd}\cos\varphi_d - \dot x_{cd}\sin\varphi_d)/d`.
 
 **The genetic algorithm** (Section 3) runs at the start and whenever the arm's
-manipulability at the measured configuration falls below ``ga_trigger``
-(not more often than ``ga_cooldown``). Its platform placement becomes the
+manipulability at the measured configuration falls below ``ga_trigger`` or a
+joint comes within half of the GA's joint margin of a limit (not more often than
+``ga_cooldown``, doubling while the same condition persists). Its platform placement becomes the
 temporary target ``q_GA`` of Eq. (13), kept *relative to the end-effector it
 was computed for*: ``q_GA(t) = z_e,xy(t) + delta``, ``delta = q_GA - z_e,xy``
 at the GA's time, so that the platform keeps the well-conditioned placement
@@ -208,6 +209,7 @@ class PathGenerator:
         #: [rad or m] the GA's joint margin (set by the caller; the trigger uses half of it).
         self.joint_margin = 0.1
         self.ga_offset = None if ga_offset is None else np.array(ga_offset, dtype=float)
+        self._offset_heading = float(phi_start)  # the desired heading when ga_offset was set
         self._goal_offset = self.goal[3:] - self.goal[:2]
         self._state = _FilterState(
             X_start.copy(), X_start.copy(), np.zeros(5), np.zeros(5), float(phi_start)
@@ -221,6 +223,7 @@ class PathGenerator:
         self._small_grad_since: float | None = None
         self._goal_since: float | None = None
         self._last_ga = -math.inf
+        self._ga_backoff = 1.0
         self.log = PlannerLog()
         self.last_eval: FieldEvaluation | None = None
         self.stall: StallReport | None = None
@@ -271,13 +274,43 @@ class PathGenerator:
             self.ga_offset = (
                 np.array(res.q_ga, dtype=float) - np.asarray(ee_target, dtype=float)[:2]
             )
+            self._offset_heading = self._state.phi_d
         return event
 
+    def _ga_trigger(self, q: np.ndarray) -> str | None:
+        """``"singularity"``, ``"joint limit"`` or None: why the GA should run at ``q``."""
+        J_arm = self.robot.arm_position_jacobian(q)
+        w = (
+            float(np.prod(np.linalg.svd(J_arm, compute_uv=False)))
+            if J_arm.shape[0] <= J_arm.shape[1]
+            else 0.0
+        )
+        if w < self.params.ga_trigger:
+            return "singularity"
+        margin = 0.5 * self.joint_margin
+        arm = q[3:]
+        if np.any(arm < self.robot.arm_lower + margin) or np.any(
+            arm > self.robot.arm_upper - margin
+        ):
+            return "joint limit"
+        return None
+
     def temporary_offset(self, X: np.ndarray) -> np.ndarray | None:
-        """(2,) delta of ``q_GA = z_e,xy + delta`` at the task position ``X`` (or None)."""
+        """(2,) delta of ``q_GA = z_e,xy + delta`` at the task position ``X`` (or None).
+
+        The GA's offset turns with the desired heading since the GA ran, so that
+        the arm keeps its posture relative to the platform (its first joint does
+        not wind up as the platform turns); within D of the target it is the
+        goal's own, world-fixed offset.
+        """
         if float(np.linalg.norm(X[:3] - self.goal[:3])) < self.field.params.D:
             return self._goal_offset
-        return self.ga_offset
+        if self.ga_offset is None:
+            return None
+        turn = self._state.phi_d - self._offset_heading
+        c, s = math.cos(turn), math.sin(turn)
+        dx, dy = self.ga_offset
+        return np.array([c * dx - s * dy, s * dx + c * dy])
 
     # --------------------------------------------------------------- update
     def _update(self, t: float, q: np.ndarray, last: ControlOutput | None) -> None:
@@ -308,23 +341,16 @@ class PathGenerator:
         lg.grad_rep.append(ev.grad_rep.copy())
         lg.clearance.append(clearance)
         lg.phi_d.append(self._state.phi_d)
-        # GA when the arm nears a singularity or a joint limit.
-        if self.solver is not None and t - self._last_ga >= p.ga_cooldown:
-            J_arm = self.robot.arm_position_jacobian(q)
-            w = (
-                float(np.prod(np.linalg.svd(J_arm, compute_uv=False)))
-                if J_arm.shape[0] <= J_arm.shape[1]
-                else 0.0
-            )
-            margin = 0.5 * self.joint_margin
-            near_limit = bool(
-                np.any(q[3:] < self.robot.arm_lower + margin)
-                or np.any(q[3:] > self.robot.arm_upper - margin)
-            )
-            if w < p.ga_trigger:
-                self.run_ga(t, q, self._state.X_d[:3], "singularity")
-            elif near_limit:
-                self.run_ga(t, q, self._state.X_d[:3], "joint limit")
+        # GA when the arm nears a singularity or a joint limit. While the same condition
+        # persists, each new run waits twice as long as the last (a placement that did not
+        # cure it is not tried again at every cooldown).
+        if self.solver is not None:
+            trigger = self._ga_trigger(q)
+            if trigger is None:
+                self._ga_backoff = 1.0
+            elif t - self._last_ga >= p.ga_cooldown * self._ga_backoff:
+                self.run_ga(t, q, self._state.X_d[:3], trigger)
+                self._ga_backoff *= 2.0
         # The robot's end-effector: from the controller's last output (one control period old).
         if last is not None:
             ee, ee_speed = np.asarray(last.X[:3]), float(np.linalg.norm(last.X_dot[:3]))
