@@ -120,7 +120,12 @@ def test_simulator_callback(viewer, paper_robot):
         ref, Q0, callback=viewer.callback
     )
     viewer.flush()
-    assert traj.status == "completed" and viewer.frames >= 2  # the first, and the flushed one
+    assert traj.status == "completed"
+    # The first frame and the flushed last one were handed on; the first may have
+    # been replaced by the last before the thread got to it (counted as dropped).
+    assert viewer.frames + viewer.dropped >= 2 and viewer.frames >= 1
+    last = viewer.scene.placements(traj.q[-1])
+    assert_close(viewer.scene._sent["robot/link_1"], last["robot/link_1"], atol=1e-12)
 
 
 def test_wait_times_out_without_a_browser(viewer):

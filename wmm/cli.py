@@ -93,7 +93,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_run.add_argument(
         "--duration",
-        type=_finite_nonnegative,
+        type=_finite_positive,
         default=None,
         help="simulated time [s] (overrides the file)",
     )
@@ -266,28 +266,37 @@ def _check_writable_file(path) -> None:
         raise WmmError(f"--html {path}: the folder {folder} does not exist or is not writable")
 
 
-def _finite_nonnegative(text: str) -> float:
-    """argparse type: a finite number >= 0."""
+def _finite_positive(text: str) -> float:
+    """argparse type: a finite number > 0 (as the scenario's simulation.duration)."""
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not (value >= 0.0 and value != float("inf")):
-        raise argparse.ArgumentTypeError(f"must be a finite number >= 0 [s], got {text!r}")
+    if not (value > 0.0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0 [s], got {text!r}")
     return value
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
+    from .errors import WmmError
     from .scenario import build, load_scenario
 
-    for path in args.scenario:
-        sc = load_scenario(path)
-        b = build(sc)
+    failed = 0
+    for path in args.scenario:  # every file is checked, whatever the ones before it gave
+        try:
+            sc = load_scenario(path)
+            b = build(sc)
+        except WmmError as exc:
+            if args.debug:
+                raise
+            print(f"wmm: error: {exc}", file=sys.stderr)
+            failed += 1
+            continue
         print(
             f"{path}: ok ({sc.name}: {b.robot.name}, {len(sc.obstacles)} obstacles, start "
             f"{[round(float(x), 3) for x in b.q0]}, target {list(sc.target.ee)})"
         )
-    return EXIT_OK
+    return EXIT_BAD_INPUT if failed else EXIT_OK
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -330,15 +339,37 @@ def _cmd_run(args: argparse.Namespace) -> int:
     s = outcome.summary
     print(
         f"{'success' if s['success'] else 'FAILED'}: {s['reason']}\n"
-        f"  end-effector error {s['final_ee_error_m'] * 1000:.1f} mm, min clearance {s['min_clearance_m']:.3f} m, "
-        f"collisions {s['collisions']}, min manipulability after the start transient "
-        f"{s['min_manipulability_after_transient'] if s['min_manipulability_after_transient'] is not None else float('nan'):.4f}\n"
+        f"  end-effector {_length(s['final_ee_error_m'])} from the target; {_clearance(s)}; "
+        f"min manipulability after the start transient {_maybe(s['min_manipulability_after_transient'], '.4f')}\n"
         f"  {s['ga_calls']} GA calls, {s['sim_time_s']:.2f} s simulated in {s['wall_time_s']:.1f} s "
         f"({s['steps']} steps); results in {out_dir}"
     )
     if s["status"] == "diverged":
         return EXIT_SIM
     return EXIT_OK if s["success"] else EXIT_FAILED
+
+
+def _length(x: float) -> str:
+    """A distance as a user reads it: mm below 10 cm, m above."""
+    return f"{x * 1000:.1f} mm" if x < 0.1 else f"{x:.3f} m"
+
+
+def _maybe(x, fmt: str) -> str:
+    return "n/a" if x is None else format(x, fmt)
+
+
+def _clearance(s: dict) -> str:
+    c = s["min_clearance_m"]
+    text = (
+        "no obstacles"
+        if c is None or c == float("inf")
+        else f"min clearance {c:.3f} m, collisions {s['collisions']}"
+    )
+    if s.get("ground_contacts"):
+        text += f", {s['ground_contacts']} samples with the arm in the ground"
+    if s.get("joint_limit_violations"):
+        text += f", joints beyond their limits: {', '.join(s['joint_limit_violations'])}"
+    return text
 
 
 def _cmd_view(args: argparse.Namespace) -> int:

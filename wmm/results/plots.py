@@ -60,6 +60,7 @@ class PlotData:
         thresholds=None,
         rho_0: float = 1.0,
         title: str = "",
+        arm_kinds: Sequence[str] | None = None,
     ) -> None:
         self.t, self.q, self.X, self.X_d = (np.asarray(a, float) for a in (t, q, X, X_d))
         self.w = np.asarray(arm_manipulability, float)
@@ -72,6 +73,10 @@ class PlotData:
         self.thresholds = dict(thresholds or {})
         self.rho_0 = rho_0
         self.title = title
+        #: URDF joint type of each arm joint ("prismatic" ones are plotted in m, not deg).
+        self.arm_kinds = (
+            list(arm_kinds) if arm_kinds is not None else ["revolute"] * len(self.arm_names)
+        )
 
 
 def _obstacle_2d(ax, ob, **kw):
@@ -277,14 +282,28 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
     # Clearance.
     fig, ax = plt.subplots(figsize=(7, 4))
     c = np.where(np.isfinite(d.clearance), d.clearance, np.nan)
-    ax.plot(t, c, label="smallest robot-obstacle distance")
-    ax.axhline(d.rho_0, ls="--", color="0.4", label=f"rho_0 = {d.rho_0:g} m")
-    ax.axhline(0.0, color="tab:red", lw=0.8)
-    ax.set(xlabel="time [s]", ylabel="clearance [m]", title="Clearance" + suffix)
     finite = c[np.isfinite(c)]
-    ax.set_ylim(bottom=min(0.0, float(finite.min())) if finite.size else 0.0)
+    ax.set(xlabel="time [s]", ylabel="clearance [m]", title="Clearance" + suffix)
+    if finite.size:
+        ax.plot(t, c, label="smallest distance to an obstacle or (arm) the ground")
+        ax.axhline(d.rho_0, ls="--", color="0.4", label=f"rho_0 = {d.rho_0:g} m")
+        ax.axhline(0.0, color="tab:red", lw=0.8)
+        ax.set_ylim(bottom=min(0.0, float(finite.min())))
+        ax.legend()
+    else:
+        ax.text(
+            0.5,
+            0.5,
+            "no obstacles",
+            transform=ax.transAxes,
+            ha="center",
+            va="center",
+            fontsize=14,
+            color="0.4",
+        )
+        if len(t):
+            ax.set_xlim(t[0], max(t[-1], t[0] + 1e-3))
     ax.grid(alpha=0.3)
-    ax.legend()
     save(fig, PLOT_FILES[7])
     return paths
 

@@ -73,6 +73,10 @@ def plot_data(outcome) -> PlotData:
         },
         sc.potential.rho_0,
         sc.name,
+        [
+            outcome.built.robot.urdf.joint_type(n) or "revolute"
+            for n in outcome.built.robot.arm_joint_names
+        ],
     )
 
 

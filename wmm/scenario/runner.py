@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import __version__
-from ..collision import RobotGeometry
+from ..collision import RobotGeometry, ground_clearances
 from ..control import ComputedTorqueController
 from ..planning import PathGenerator, PotentialField
 from ..redundancy import RedundancyResolver, RedundancyResult
@@ -91,9 +91,17 @@ def run_scenario(
     # The GA only needs to know whether a candidate keeps its margin: capping the query lets the
     # broad phase skip every obstacle farther than 1 m beyond it (a GA result's clearance is capped too).
     cap = sc.ga.clearance_margin + 1.0
-    clearance_fn = (
-        (lambda Q: b.scene.clearances(b.geometry, Q, max_distance=cap)) if sc.obstacles else None
-    )
+    ground = sc.potential.ground_rho_0 > 0.0
+
+    def clearance_fn(Q):
+        # Obstacles, and the ground for the bodies the arm moves up and down.
+        c = (
+            b.scene.clearances(b.geometry, Q, max_distance=cap)
+            if sc.obstacles
+            else np.full(len(Q), cap)
+        )
+        return np.minimum(c, ground_clearances(b.geometry, Q)) if ground else c
+
     resolver = RedundancyResolver(robot, sc.ga, clearance=clearance_fn)
     target_ga = None
     if sc.target.platform is None:
@@ -130,20 +138,54 @@ def run_scenario(
     traj = sim.run(planner, b.q0, duration=run_duration, callback=on_sample)
     if progress is not None:
         progress(traj.t[-1] if len(traj.t) else 0.0, run_duration)
-    # Clearance of every body (also those left out of the potential) at every sample.
+    # Clearance of every body (also those left out of the potential) at every sample, and the
+    # height above the ground of the bodies the arm moves up and down.
     full_geometry = RobotGeometry(robot)
     clearance = (
         b.scene.clearances(full_geometry, traj.q)
         if sc.obstacles
         else np.full(len(traj.t), math.inf)
     )
+    ground_clearance = ground_clearances(full_geometry, traj.q)
     summary = _summary(
-        sc, b, traj, planner, target_ga, goal, clearance, resolver, time.perf_counter() - t_wall
+        sc,
+        b,
+        traj,
+        planner,
+        target_ga,
+        goal,
+        clearance,
+        ground_clearance,
+        resolver,
+        time.perf_counter() - t_wall,
     )
-    return RunOutcome(sc, b, traj, planner, target_ga, goal, clearance, summary)
+    return RunOutcome(
+        sc, b, traj, planner, target_ga, goal, np.minimum(clearance, ground_clearance), summary
+    )
 
 
-def _summary(sc, b, traj, planner, target_ga, goal, clearance, resolver, wall) -> dict:
+def _joint_limits(robot, traj, after: np.ndarray) -> dict:
+    """Per joint that leaves its URDF limits: the largest excess [rad or m] and the time outside."""
+    out = {}
+    dt = float(traj.t[1] - traj.t[0]) if len(traj.t) > 1 else 0.0
+    for k, (name, lo, hi) in enumerate(
+        zip(robot.arm_joint_names, robot.arm_lower, robot.arm_upper, strict=True)
+    ):
+        x = traj.q[:, 3 + k]
+        excess = np.maximum(x - hi, lo - x)
+        outside = excess > 1e-9
+        if outside.any():
+            out[name] = {
+                "max_excess": float(excess.max()),
+                "time_outside_s": float(outside.sum() * dt),
+                "max_excess_after_transient": float(np.maximum(excess[after], 0.0).max())
+                if after.any()
+                else 0.0,
+            }
+    return out
+
+
+def _summary(sc, b, traj, planner, target_ga, goal, clearance, ground, resolver, wall) -> dict:
     robot = b.robot
     floor = sc.planner.manipulability_floor
     w = traj.arm_manipulability
@@ -152,18 +194,40 @@ def _summary(sc, b, traj, planner, target_ga, goal, clearance, resolver, wall) -
     settled = (np.linalg.norm(traj.e, axis=1) < 0.02) & (w >= sc.ga.manipulability_threshold)
     above = np.flatnonzero(settled)
     transient_end = float(traj.t[above[0]]) if len(above) else math.inf
-    after = w[traj.t >= transient_end] if len(above) else np.array([])
+    after_mask = traj.t >= transient_end
+    after = w[after_mask]
     final_ee = traj.X[-1, :3]
     final_error = float(np.linalg.norm(final_ee - goal[:3]))
     collisions = int(np.count_nonzero(clearance <= 0.0))
+    ground_contacts = int(np.count_nonzero(ground <= 0.0))
+    limits = _joint_limits(robot, traj, after_mask)
+    late_limits = {k: v for k, v in limits.items() if v["max_excess_after_transient"] > 0.0}
     goal_reached = bool(planner.goal_reached)
-    success = goal_reached and collisions == 0 and traj.status != "diverged"
-    if success:
-        reason = traj.reason
-    elif collisions:
-        reason = f"{collisions} samples in collision (smallest clearance {clearance.min():.3f} m); {traj.reason}"
-    else:
-        reason = traj.reason
+    problems = []
+    if collisions:
+        problems.append(
+            f"{collisions} samples in collision with an obstacle (smallest clearance {clearance.min():.3f} m)"
+        )
+    if ground_contacts:
+        problems.append(
+            f"{ground_contacts} samples with the arm in the ground (lowest point {ground.min():.3f} m)"
+        )
+    if late_limits:
+        worst = max(late_limits, key=lambda k: late_limits[k]["max_excess_after_transient"])
+        problems.append(
+            f"{len(late_limits)} joint(s) beyond their URDF limits after the start transient "
+            f"({worst} by {late_limits[worst]['max_excess_after_transient']:.3f})"
+        )
+    if len(after) and after.min() < floor:
+        problems.append(
+            f"the arm's manipulability fell to {after.min():.4f}, below the floor {floor:g}"
+        )
+    if not len(after):
+        problems.append(
+            "the start transient never ended (no posture the GA accepts, tracked to 2 cm)"
+        )
+    success = goal_reached and not problems and traj.status != "diverged"
+    reason = "; ".join([traj.reason, *problems])  # why the run ended, then what went wrong
     events = planner.log.ga_events
     return {
         "scenario": sc.name,
@@ -180,6 +244,9 @@ def _summary(sc, b, traj, planner, target_ga, goal, clearance, resolver, wall) -
         "target_platform_m": [float(x) for x in goal[3:]],
         "min_clearance_m": float(clearance.min()) if len(clearance) else math.inf,
         "collisions": collisions,
+        "min_ground_clearance_m": float(ground.min()) if len(ground) else math.inf,
+        "ground_contacts": ground_contacts,
+        "joint_limit_violations": limits,
         "min_manipulability": float(w.min()),
         "manipulability_floor": floor,
         "start_transient_s": transient_end,

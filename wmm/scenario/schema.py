@@ -197,6 +197,8 @@ class _Ctx:
     def number(
         self, value: Any, key: str, *, positive: bool = False, nonneg: bool = False
     ) -> float:
+        if isinstance(value, str) and _EXPONENT_NUMBER.fullmatch(value.strip()):
+            value = float(value)  # YAML 1.1 reads 1e-3 (no dot) as a string; users mean a number
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.error(key, f"must be a number, got {_kind(value)}")
         value = float(value)
@@ -260,6 +262,7 @@ def _closest(word: str, choices: tuple[str, ...]) -> str | None:
 
 _FIELD_IN_MESSAGE = re.compile(r"\b\w+Params\.(\w+)\b")
 _SAFE_NAME = re.compile(r"[A-Za-z0-9._-]+")
+_EXPONENT_NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
 
 
 def _params(

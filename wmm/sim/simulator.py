@@ -250,72 +250,72 @@ class _Diverged(Exception):
 
 
 class _Recorder:
-    """Preallocated arrays for a :class:`Trajectory`."""
+    """Arrays for a :class:`Trajectory`, grown by doubling (a long duration that ends early at
+    the goal does not allocate the whole of it up front)."""
+
+    _FIELDS = (
+        ("t", (), float),
+        ("q", ("nq",), float),
+        ("wheel_angles", (2,), float),
+        ("v", ("nv",), float),
+        ("tau", ("nv",), float),
+        ("X", (5,), float),
+        ("X_d", (5,), float),
+        ("Xd_dot", (5,), float),
+        ("e", (5,), float),
+        ("e_dot", (5,), float),
+        ("manipulability", (), float),
+        ("arm_manipulability", (), float),
+        ("sigma_min", (), float),
+        ("damped", (), bool),
+        ("saturated", (), bool),
+        ("constraint_residual", (), float),
+        ("energy", (), float),
+    )
 
     def __init__(self, n: int, nq: int, nv: int) -> None:
         self.n = 0
-        self.t = np.empty(n)
-        self.q = np.empty((n, nq))
-        self.w = np.empty((n, 2))
-        self.v = np.empty((n, nv))
-        self.tau = np.empty((n, nv))
-        self.X = np.empty((n, 5))
-        self.X_d = np.empty((n, 5))
-        self.Xd_dot = np.empty((n, 5))
-        self.e = np.empty((n, 5))
-        self.e_dot = np.empty((n, 5))
-        self.manip = np.empty(n)
-        self.arm_manip = np.empty(n)
-        self.sigma = np.empty(n)
-        self.damped = np.empty(n, dtype=bool)
-        self.saturated = np.empty(n, dtype=bool)
-        self.residual = np.empty(n)
-        self.energy = np.empty(n)
+        self._dims = {"nq": nq, "nv": nv}
+        self._cap = max(1, min(n, 16384))
+        self._arrays = {
+            name: self._alloc(self._cap, shape, dtype) for name, shape, dtype in self._FIELDS
+        }
+
+    def _alloc(self, n, shape, dtype):
+        return np.empty((n, *(self._dims.get(d, d) for d in shape)), dtype=dtype)
+
+    def _grow(self) -> None:
+        self._cap *= 2
+        for name, shape, dtype in self._FIELDS:
+            new = self._alloc(self._cap, shape, dtype)
+            new[: self.n] = self._arrays[name][: self.n]
+            self._arrays[name] = new
 
     def add(
         self, t, q, w, v, out: ControlOutput, ref: TaskReference, arm_manip, residual, energy
     ) -> None:
-        i = self.n
-        if i >= len(self.t):  # pragma: no cover - sized exactly
-            return
-        self.t[i] = t
-        self.q[i] = q
-        self.w[i] = w
-        self.v[i] = v
-        self.tau[i] = out.tau
-        self.X[i] = out.X
-        self.X_d[i] = ref.X_d
-        self.Xd_dot[i] = ref.Xd_dot
-        self.e[i] = out.e
-        self.e_dot[i] = out.e_dot
-        self.manip[i] = out.manipulability
-        self.arm_manip[i] = arm_manip
-        self.sigma[i] = out.sigma_min
-        self.damped[i] = out.damped
-        self.saturated[i] = out.saturated
-        self.residual[i] = residual
-        self.energy[i] = energy
+        if self.n >= self._cap:
+            self._grow()
+        i, a = self.n, self._arrays
+        a["t"][i] = t
+        a["q"][i] = q
+        a["wheel_angles"][i] = w
+        a["v"][i] = v
+        a["tau"][i] = out.tau
+        a["X"][i] = out.X
+        a["X_d"][i] = ref.X_d
+        a["Xd_dot"][i] = ref.Xd_dot
+        a["e"][i] = out.e
+        a["e_dot"][i] = out.e_dot
+        a["manipulability"][i] = out.manipulability
+        a["arm_manipulability"][i] = arm_manip
+        a["sigma_min"][i] = out.sigma_min
+        a["damped"][i] = out.damped
+        a["saturated"][i] = out.saturated
+        a["constraint_residual"][i] = residual
+        a["energy"][i] = energy
         self.n = i + 1
 
     def finish(self, **kwargs) -> Trajectory:
         n = self.n
-        return Trajectory(
-            t=self.t[:n].copy(),
-            q=self.q[:n].copy(),
-            wheel_angles=self.w[:n].copy(),
-            v=self.v[:n].copy(),
-            tau=self.tau[:n].copy(),
-            X=self.X[:n].copy(),
-            X_d=self.X_d[:n].copy(),
-            Xd_dot=self.Xd_dot[:n].copy(),
-            e=self.e[:n].copy(),
-            e_dot=self.e_dot[:n].copy(),
-            manipulability=self.manip[:n].copy(),
-            arm_manipulability=self.arm_manip[:n].copy(),
-            sigma_min=self.sigma[:n].copy(),
-            damped=self.damped[:n].copy(),
-            saturated=self.saturated[:n].copy(),
-            constraint_residual=self.residual[:n].copy(),
-            energy=self.energy[:n].copy(),
-            **kwargs,
-        )
+        return Trajectory(**{name: a[:n].copy() for name, a in self._arrays.items()}, **kwargs)

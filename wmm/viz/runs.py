@@ -127,12 +127,13 @@ def load_results(results_dir: str | Path):
             f"{d / 'trajectory.csv'}: missing column {exc} for robot {robot.name}"
         ) from exc
     events = record.get("ga_events") or []
+    paths = len(t) > 1  # a path needs two points (a run that diverged at once has one sample)
     markers = Markers(
         ee_target=goal[:3],
         platform_targets=np.array(events) if events else None,
-        desired_path=X_d[:, :3],
-        ee_path=X[:, :3],
-        platform_path=X[:, 3:],
+        desired_path=X_d[:, :3] if paths else None,
+        ee_path=X[:, :3] if paths else None,
+        platform_path=X[:, 3:] if paths else None,
     )
     return robot, obstacles, markers, Recording.from_arrays(t, q, X, X_d), record
 
