@@ -72,7 +72,14 @@ BAD_CASES = {
         "puts the robot inside obstacles[0]",
     ),
     "29_platform_target_inside.yaml": (":10: target.platform:", "is inside obstacles[0]"),
+    "30_target_below_ground.yaml": (":7: target.ee:", "z = -0.2 m is below the ground"),
 }
+
+
+def test_a_folder_is_not_a_scenario(capsys):
+    assert main(["validate", str(BAD)]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "is a folder, not a scenario file (it holds 01_" in err and "Traceback" not in err
 
 
 def test_the_bad_corpus_is_complete():

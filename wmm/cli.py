@@ -414,15 +414,15 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         return EXIT_OK
     print(f"wmm bench  ({', '.join(f'{k} {v}' for k, v in bench.machine_info().items())})")
     header = (
-        f"{'section':<9} {'robot':<6} {'what':<34} {'value':>12} {'bare':>10} {'ratio':>7}  note"
+        f"{'section':<9} {'robot':<6} {'what':<34} {'value':>13} {'bare':>10} {'ratio':>7}  note"
     )
     print(header)
     print("-" * len(header))
     for r in rows:
-        base = "" if r.baseline is None else f"{r.baseline:10.3g}"
+        base = "" if r.baseline is None else f"{r.baseline:.3g} {r.unit}"
         ratio = "" if r.ratio is None else f"{r.ratio:6.2f}x"
         print(
-            f"{r.section:<9} {r.robot:<6} {r.name:<34} {r.value:10.4g} {r.unit:<2}{base:>10} {ratio:>7}  {r.note}"
+            f"{r.section:<9} {r.robot:<6} {r.name:<34} {r.value:10.4g} {r.unit:<3}{base:>10} {ratio:>7}  {r.note}"
         )
     return EXIT_OK
 

@@ -78,7 +78,9 @@ class StallReport:
         kind: ``"local minimum"`` (the gradient vanished) or ``"no progress"``
             (oscillating or creeping).
         X: (5,) task position [m].
-        distance_to_goal: [m] |X - X_goal|.
+        distance_to_goal: [m] |X - X_goal| in the 5-D task space (end-effector
+            and platform point together).
+        ee_distance_to_goal: [m] end-effector distance to its target.
         attractive_force: (5,) -grad U_att [J/m].
         repulsive_force: (5,) -grad U_rep [J/m].
         nearest_obstacle: index of the nearest obstacle within rho_0, or None.
@@ -89,6 +91,7 @@ class StallReport:
     kind: str
     X: np.ndarray
     distance_to_goal: float
+    ee_distance_to_goal: float
     attractive_force: np.ndarray
     repulsive_force: np.ndarray
     nearest_obstacle: int | None
@@ -99,7 +102,8 @@ class StallReport:
         f = np.round
         return (
             f"planner stalled ({self.kind}) at t = {self.t:.2f} s: end-effector at {f(self.X[:3], 3).tolist()}, "
-            f"platform at {f(self.X[3:], 3).tolist()}, {self.distance_to_goal:.3f} m from the goal; "
+            f"{self.ee_distance_to_goal:.3f} m from its target; platform at {f(self.X[3:], 3).tolist()} "
+            f"(task-space distance to the goal {self.distance_to_goal:.3f} m); "
             f"attractive force {f(self.attractive_force, 3).tolist()}, repulsive force "
             f"{f(self.repulsive_force, 3).tolist()} J/m"
             + (
@@ -408,6 +412,7 @@ class PathGenerator:
             kind,
             ev.X.copy(),
             ev.rho_rt,
+            float(np.linalg.norm(ev.X[:3] - self.goal[:3])),
             -ev.grad_att,
             -ev.grad_rep,
             rep.nearest_obstacle,

@@ -77,6 +77,10 @@ def load_yaml(path: str | Path) -> tuple[Any, dict[str, int]]:
             (with the parser's line and problem).
     """
     path = Path(path)
+    if path.is_dir():
+        found = sorted(p.name for p in path.glob("*.yaml"))
+        hint = f" (it holds {', '.join(found)})" if found else ""
+        raise ScenarioError(f"is a folder, not a scenario file{hint}", path=str(path))
     if not path.is_file():
         raise ScenarioError("scenario file not found", path=str(path))
     try:

@@ -437,8 +437,11 @@ def parse_scenario(
         None if ds.get("heading") is None else ctx.number(ds["heading"], "desired_start.heading"),
     )
     t = ctx.mapping(top["target"], "target", ("ee", "platform"), ("ee",))
+    target_ee = ctx.vector(t["ee"], "target.ee", 3)
+    if target_ee[2] < 0.0:
+        raise ctx.error("target.ee", f"z = {target_ee[2]:g} m is below the ground (z = 0)")
     target = TargetSpec(
-        ctx.vector(t["ee"], "target.ee", 3),
+        target_ee,
         None if t.get("platform") is None else ctx.vector(t["platform"], "target.platform", 2),
     )
     potential, _ = _params(ctx, top.get("potential"), "potential", PotentialParams)
