@@ -204,7 +204,7 @@ def test_shipped_scenarios_run_and_succeed(runs, path):
         and "q_phi" in header
         and "tau_w_r" in header
         and "Xd_z_e" in header
-        and header[-2] == "clearance"
+        and header[-3:] == ["clearance", "ground_clearance", "energy"]
     )
     assert rows == summary["samples"]
 

@@ -367,8 +367,14 @@ def _clearance(s: dict) -> str:
     )
     if s.get("ground_contacts"):
         text += f", {s['ground_contacts']} samples with the arm in the ground"
-    if s.get("joint_limit_violations"):
-        text += f", joints beyond their limits: {', '.join(s['joint_limit_violations'])}"
+    viol = s.get("joint_limit_violations") or {}
+    for name, v in viol.items():
+        when = (
+            "during the start transient only"
+            if v.get("max_excess_after_transient", 0.0) == 0.0
+            else f"{v['max_excess_after_transient']:.3g} {v['unit']} after it"
+        )
+        text += f", {name} beyond its limit by up to {v['max_excess']:.3g} {v['unit']} ({when})"
     return text
 
 

@@ -9,7 +9,7 @@
 | ``fig7_platform_path.png`` | Fig. 7 | desired and travelled platform path in the plane, with the obstacles |
 | ``fig8_platform_errors.png`` | Fig. 8 | platform position and heading errors over time |
 | ``manipulability.png`` | | arm manipulability and the thresholds, GA runs marked |
-| ``clearance.png`` | | smallest robot-obstacle distance and rho_0 |
+| ``clearance.png`` | | smallest robot-obstacle distance and rho_0; the arm's height above the ground |
 """
 
 from __future__ import annotations
@@ -41,7 +41,9 @@ class PlotData:
         clearance: (N,) [m]; arm_names: joint names; obstacles: the scene's obstacles;
         goal: (5,) targets; phi_d: (N,) desired heading [rad] or None;
         ga_events: [(t, x, y)] temporary targets; thresholds: name -> value for the
-        manipulability plot; rho_0: [m]; title: run name.
+        manipulability plot; rho_0: [m]; title: run name; arm_kinds: URDF joint
+        types; ground_clearance: (N,) [m] the arm's lowest point above the ground,
+        or None; ground_rho_0: [m] its influence distance (0: off).
     """
 
     def __init__(
@@ -61,10 +63,18 @@ class PlotData:
         rho_0: float = 1.0,
         title: str = "",
         arm_kinds: Sequence[str] | None = None,
+        ground_clearance=None,
+        ground_rho_0: float = 0.0,
     ) -> None:
         self.t, self.q, self.X, self.X_d = (np.asarray(a, float) for a in (t, q, X, X_d))
         self.w = np.asarray(arm_manipulability, float)
         self.clearance = np.asarray(clearance, float)
+        self.ground_clearance = (
+            np.full(len(self.t), np.inf)
+            if ground_clearance is None
+            else np.asarray(ground_clearance, float)
+        )
+        self.ground_rho_0 = float(ground_rho_0)
         self.arm_names = list(arm_names)
         self.obstacles = list(obstacles)
         self.goal = np.asarray(goal, float)
@@ -282,14 +292,29 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
     # Clearance.
     fig, ax = plt.subplots(figsize=(7, 4))
     c = np.where(np.isfinite(d.clearance), d.clearance, np.nan)
+    g = np.where(np.isfinite(d.ground_clearance), d.ground_clearance, np.nan)
     finite = c[np.isfinite(c)]
+    finite_g = g[np.isfinite(g)]
     ax.set(xlabel="time [s]", ylabel="clearance [m]", title="Clearance" + suffix)
     if finite.size:
-        ax.plot(t, c, label="smallest distance to an obstacle or (arm) the ground")
+        ax.plot(t, c, label="smallest robot-obstacle distance")
         ax.axhline(d.rho_0, ls="--", color="0.4", label=f"rho_0 = {d.rho_0:g} m")
+    if finite_g.size:
+        ax.plot(t, g, color="tab:brown", label="arm's lowest point above the ground")
+        if d.ground_rho_0 > 0.0:
+            ax.axhline(
+                d.ground_rho_0,
+                ls=":",
+                color="tab:brown",
+                label=f"ground rho_0 = {d.ground_rho_0:g} m",
+            )
+    if finite.size or finite_g.size:
         ax.axhline(0.0, color="tab:red", lw=0.8)
-        ax.set_ylim(bottom=min(0.0, float(finite.min())))
-        ax.legend()
+        low = min([0.0, *(float(a.min()) for a in (finite, finite_g) if a.size)])
+        ax.set_ylim(bottom=low)
+        if not finite.size:
+            ax.text(0.98, 0.95, "no obstacles", transform=ax.transAxes, ha="right", va="top")
+        ax.legend(fontsize=8)
     else:
         ax.text(
             0.5,

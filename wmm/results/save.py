@@ -77,6 +77,8 @@ def plot_data(outcome) -> PlotData:
             outcome.built.robot.urdf.joint_type(n) or "revolute"
             for n in outcome.built.robot.arm_joint_names
         ],
+        outcome.ground_clearance,
+        sc.potential.ground_rho_0,
     )
 
 
@@ -96,7 +98,11 @@ def save_outcome(outcome, out_dir: str | Path, html_writer=None) -> Path:
             shutil.copyfile(sc.path, tmp / "scenario.yaml")
         if sc.outputs.csv:
             write_trajectory_csv(
-                tmp / "trajectory.csv", outcome.built.robot, outcome.trajectory, outcome.clearance
+                tmp / "trajectory.csv",
+                outcome.built.robot,
+                outcome.trajectory,
+                outcome.clearance,
+                outcome.ground_clearance,
             )
         if sc.outputs.plots:
             write_plots(tmp, plot_data(outcome))

@@ -139,12 +139,21 @@ def trajectory_columns(q_names, v_names) -> list[str]:
         "damped",
         "saturated",
         "clearance",
+        "ground_clearance",
         "energy",
     ]
 
 
-def write_trajectory_csv(path: Path, robot, traj, clearance: np.ndarray) -> None:
-    """trajectory.csv: one row per sample, with a header (SI units, radians)."""
+def write_trajectory_csv(
+    path: Path, robot, traj, clearance: np.ndarray, ground_clearance: np.ndarray | None = None
+) -> None:
+    """trajectory.csv: one row per sample, with a header (SI units, radians).
+
+    ``clearance`` is the smallest robot-obstacle distance [m], ``ground_clearance``
+    the height of the arm's lowest point above the ground [m] (empty cells: none).
+    """
+    if ground_clearance is None:
+        ground_clearance = np.full(len(traj.t), np.inf)
     q_names = ["x_c", "y_c", "phi", *robot.arm_joint_names]
     v_names = ["w_r", "w_l", *robot.arm_joint_names]
     header = trajectory_columns(q_names, v_names)
@@ -163,6 +172,7 @@ def write_trajectory_csv(path: Path, robot, traj, clearance: np.ndarray) -> None
             traj.damped.astype(float),
             traj.saturated.astype(float),
             np.where(np.isfinite(clearance), clearance, np.nan),
+            np.where(np.isfinite(ground_clearance), ground_clearance, np.nan),
             traj.energy,
         ]
     )

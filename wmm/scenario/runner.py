@@ -38,7 +38,10 @@ class RunOutcome:
         planner: the path generator (its log and GA events).
         target_ga: the GA's result at the target (None if the platform target was given).
         goal: (5,) ``[end-effector target, platform target]``.
-        clearance: (N,) smallest distance of any robot body to any obstacle at each sample [m].
+        clearance: (N,) smallest distance of any robot body to any obstacle at each sample [m]
+            (``inf`` without obstacles).
+        ground_clearance: (N,) height above the ground of the lowest point of the bodies
+            the arm moves up and down, at each sample [m] (``inf`` if there are none).
         summary: the summary.json content.
     """
 
@@ -49,6 +52,7 @@ class RunOutcome:
     target_ga: RedundancyResult | None
     goal: np.ndarray
     clearance: np.ndarray
+    ground_clearance: np.ndarray
     summary: dict
 
 
@@ -159,9 +163,7 @@ def run_scenario(
         resolver,
         time.perf_counter() - t_wall,
     )
-    return RunOutcome(
-        sc, b, traj, planner, target_ga, goal, np.minimum(clearance, ground_clearance), summary
-    )
+    return RunOutcome(sc, b, traj, planner, target_ga, goal, clearance, ground_clearance, summary)
 
 
 def _joint_limits(robot, traj, after: np.ndarray) -> dict:
@@ -175,7 +177,9 @@ def _joint_limits(robot, traj, after: np.ndarray) -> dict:
         excess = np.maximum(x - hi, lo - x)
         outside = excess > 1e-9
         if outside.any():
+            kind = robot.model.joints[robot.model.getJointId(name)].shortname()
             out[name] = {
+                "unit": "m" if kind.startswith("JointModelP") else "rad",
                 "max_excess": float(excess.max()),
                 "time_outside_s": float(outside.sum() * dt),
                 "max_excess_after_transient": float(np.maximum(excess[after], 0.0).max())
@@ -216,7 +220,8 @@ def _summary(sc, b, traj, planner, target_ga, goal, clearance, ground, resolver,
         worst = max(late_limits, key=lambda k: late_limits[k]["max_excess_after_transient"])
         problems.append(
             f"{len(late_limits)} joint(s) beyond their URDF limits after the start transient "
-            f"({worst} by {late_limits[worst]['max_excess_after_transient']:.3f})"
+            f"({worst} by {late_limits[worst]['max_excess_after_transient']:.3f} "
+            f"{late_limits[worst]['unit']})"
         )
     if len(after) and after.min() < floor:
         problems.append(
