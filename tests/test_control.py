@@ -208,3 +208,20 @@ def test_damped_inverse_gain_is_bounded_by_one_over_the_threshold(paper_robot):
         sigmas[sigmas < p.sigma_threshold] / p.sigma_threshold**2,
         atol=1e-6,
     )
+
+
+def test_a_large_limit_margin_narrows_the_band_to_the_mid_point(tiago):
+    """limit_margin larger than a joint's range leaves only its mid-point free: the torso
+    (0-0.35 m) held at 0.30 m with a 0.5 m margin is pushed down, not left alone (the
+    other joints sit at their mid-points, where nothing pushes them)."""
+    robot = tiago
+    ctrl = ComputedTorqueController(robot, params=ControlParams(limit_margin=0.5))
+    plant = RobotKernel(robot)
+    q = np.concatenate([[0.0, 0.0, 0.0], 0.5 * (robot.arm_lower + robot.arm_upper)])
+    j = robot.arm_joint_names.index("torso_lift_joint")
+    q[3 + j] = 0.30
+    assert np.linalg.svd(robot.task_jacobian(q), compute_uv=False)[-1] > 0.02
+    ref = TaskReference(robot.task_position(q), np.zeros(5), np.zeros(5))
+    v = np.zeros(robot.nv)
+    v_dot = plant.forward_dynamics(q, v, ctrl.compute(q, v, ref).tau)
+    assert v_dot[2 + j] < -1e-3, f"torso not pushed towards its mid-point: {v_dot[2 + j]}"

@@ -87,6 +87,10 @@ def test_zero_lookahead_is_refused(paper_robot):
         wmm.Robot.from_urdf(paper_robot.urdf.path, lookahead=0.0)
 
 
-def test_tiago_without_ee_frame_lists_links():
-    with pytest.raises(ModelError, match=r"no end-effector frame .* 'arm_tool_link'"):
+def test_tiago_without_ee_frame_suggests_the_arm_tip():
+    with pytest.raises(
+        ModelError,
+        match=r"no end-effector frame .* at the end of the longest joint chain are "
+        r"'arm_7_link', 'arm_tool_link', 'wrist_ft_link', 'wrist_ft_tool_link'; all links: 'base_footprint'",
+    ):
         wmm.Robot.from_urdf("example-robot-data:tiago_description/robots/tiago_no_hand.urdf")

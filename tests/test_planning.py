@@ -280,3 +280,62 @@ def test_ground_repulsion_gradient_and_effect(paper_robot, rng):
         paper_robot, Scene([]), RobotGeometry(paper_robot), PotentialParams(ground_rho_0=0.0)
     )
     assert off.evaluate(q, goal).U_rep == 0.0
+
+
+# ------------------------------------------------------------------ GA wiring
+class _StubGA:
+    """A solver that records its calls and returns a fixed answer."""
+
+    def __init__(self, success, q):
+        self.calls, self.success, self.q = [], success, np.array(q, dtype=float)
+
+    def __call__(self, q, x, travel=None):
+        from types import SimpleNamespace
+
+        self.calls.append(np.array(x, dtype=float))
+        return SimpleNamespace(
+            success=self.success, q_ga=self.q[:2], q=self.q, reason="stub", wall_time=0.0
+        )
+
+
+def _free_planner(robot, solver, goal, X_start, phi_start=0.0, **params):
+    geometry = RobotGeometry(robot)
+    field = PotentialField(robot, Scene([]), geometry)
+    return PathGenerator(field, goal, X_start, phi_start, PlannerParams(**params), solver=solver)
+
+
+def test_ga_calls_back_off_while_the_trigger_persists(paper_robot):
+    """Held at a nearly stretched posture (a singularity) that a failing GA cannot cure,
+    the planner calls the GA at the start, then after 2, 4, 8 s (ga_cooldown doubling)."""
+    q = np.array([0.0, 0.0, 0.0, 0.0, 0.3, 1e-3])  # theta_3 ~ 0: stretched arm
+    X0 = paper_robot.task_position(q)
+    stub = _StubGA(False, q)
+    planner = _free_planner(
+        paper_robot, stub, X0 + np.array([8.0, 0.0, 0.0, 8.0, 0.0]), X0, stall_window=60.0
+    )
+    for k in range(1601):  # 16 s at 100 Hz, the robot held still
+        planner(0.01 * k, q)
+    times = [e.t for e in planner.log.ga_events]
+    assert [e.trigger for e in planner.log.ga_events] == ["start"] + ["singularity"] * 3
+    assert_close(np.array(times), np.array([0.0, 2.0, 6.0, 14.0]), atol=0.011, what="GA times")
+
+
+def test_temporary_offset_is_the_ga_one_then_the_goal_one(paper_robot):
+    """delta = q_GA - z_e,xy stays the GA's (world-fixed) while the planned heading turns,
+    and becomes the goal's own offset within D of the end-effector target."""
+    q = np.array([0.0, 0.0, 0.0, 0.0, 0.3, -1.2])
+    X0 = paper_robot.task_position(q)
+    q_ga = q.copy()
+    q_ga[:2] = X0[:2] + np.array([-0.4, -0.2])
+    goal = X0 + np.array([0.0, 6.0, 0.0, 0.3, 6.0])  # to the left: the heading turns
+    planner = _free_planner(paper_robot, _StubGA(True, q_ga), goal, X0, phi_start=0.0)
+    planner(0.0, q)
+    for k in range(1, 301):  # 3 s
+        planner(0.01 * k, q)
+    assert abs(planner.heading) > 0.3, f"the planned heading did not turn ({planner.heading:.3f})"
+    assert_close(planner.temporary_offset(X0), np.array([-0.4, -0.2]), atol=1e-12)
+    near = goal.copy()
+    near[:3] -= [0.0, 0.5 * planner.field.params.D, 0.0]
+    assert_close(
+        planner.temporary_offset(near), goal[3:] - goal[:2], atol=1e-12, what="goal offset"
+    )

@@ -332,3 +332,59 @@ def test_paper_scenario_is_deterministic_and_converged_in_dt(tmp_path):
         )
         < 5e-3
     )
+
+
+def _scenario(tmp_path, text, urdf=REPO / "urdf" / "wmm.urdf"):
+    path = tmp_path / "s.yaml"
+    path.write_text(f"robot:\n  urdf: {urdf}\n" + text)
+    return path
+
+
+def test_a_target_near_the_floor_inside_the_ground_zone_is_refused_then_reached(tmp_path, capsys):
+    """z = 0.1 m puts the end-effector sphere 0.06 m above the floor: inside the ground's
+    rho_0 of 0.1 m its repulsion would hold the end-effector short, so the run is refused
+    before it starts, with the value to use; with that value the target is reached."""
+    body = (
+        "start:\n  platform: [0.0, 0.0]\n  arm: [0.0, 0.3, -1.2]\n"
+        "target:\n  ee: [4.0, 1.0, 0.1]\nsimulation:\n  duration: 40\n"
+        "outputs: {plots: false}\n"
+    )
+    out = tmp_path / "r"
+    path = _scenario(tmp_path, body)
+    assert main(["run", str(path), "--out", str(out), "--quiet"]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert ":7: target.ee:" in err and "inside potential.ground_rho_0 = 0.1 m" in err, err
+    assert "set potential.ground_rho_0 below 0.060" in err and not out.exists()
+    path = _scenario(
+        tmp_path, body + "potential:\n  ground_rho_0: 5e-2\n"
+    )  # also: 5e-2 is a number
+    assert main(["run", str(path), "--out", str(out), "--quiet"]) == EXIT_OK
+    s = json.loads((out / "summary.json").read_text())
+    assert s["success"] and s["final_ee_error_m"] < 0.005 and s["ground_contacts"] == 0
+    assert 0.0 < s["min_ground_clearance_m"] < 0.07
+
+
+def test_continuous_arm_joints_have_no_limits(tmp_path):
+    """A continuous joint_1 started at 3.1 rad may turn past pi: not a limit violation
+    (the URDF's +-pi are only the range of one turn)."""
+    urdf = tmp_path / "wmm_cont.urdf"
+    text = (REPO / "urdf" / "wmm.urdf").read_text()
+    urdf.write_text(
+        text.replace(
+            '<joint name="joint_1" type="revolute">', '<joint name="joint_1" type="continuous">'
+        )
+    )
+    body = (
+        "start:\n  platform: [0.0, 0.0]\n  arm: [3.1, 0.3, -1.2]\n"
+        "target:\n  ee: [4.0, 1.0, 0.3]\nsimulation:\n  duration: 40\n"
+        "outputs: {plots: false, csv: true}\n"
+    )
+    out = tmp_path / "r"
+    assert (
+        main(["run", str(_scenario(tmp_path, body, urdf)), "--out", str(out), "--quiet"]) == EXIT_OK
+    )
+    s = json.loads((out / "summary.json").read_text())
+    assert s["success"] and s["joint_limit_violations"] == {}, s["reason"]
+    with (out / "trajectory.csv").open() as f:
+        theta1 = np.array([float(r["q_joint_1"]) for r in csv.DictReader(f)])
+    assert theta1.max() > np.pi or theta1.min() < -np.pi  # it did turn past the one-turn range

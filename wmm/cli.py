@@ -369,10 +369,13 @@ def _clearance(s: dict) -> str:
         text += f", {s['ground_contacts']} samples with the arm in the ground"
     viol = s.get("joint_limit_violations") or {}
     for name, v in viol.items():
+        late = v.get("max_excess_after_transient")
         when = (
-            "during the start transient only"
-            if v.get("max_excess_after_transient", 0.0) == 0.0
-            else f"{v['max_excess_after_transient']:.3g} {v['unit']} after it"
+            "the start transient never ended"
+            if late is None
+            else "during the start transient only"
+            if late == 0.0
+            else f"{late:.3g} {v['unit']} after it"
         )
         text += f", {name} beyond its limit by up to {v['max_excess']:.3g} {v['unit']} ({when})"
     return text

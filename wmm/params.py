@@ -75,7 +75,7 @@ class ControlParams:
         null_stiffness: [1/s^2] stiffness of the null-space pull towards the rest posture.
         limit_margin: [rad or m] the null-space term pushes a joint back when it
             comes this close to a URDF limit (redundant robots only).
-        limit_stiffness: [1/s^2] stiffness of that push: 25 times the posture
+        limit_stiffness: [1/s^2] stiffness of that push: 100 times the posture
             pull, so that within the margin the limit wins over the rest posture.
         torque_limits: clip the torques to the URDF's effort limits (and flag it).
     """
@@ -86,7 +86,7 @@ class ControlParams:
     damping_max: float = 0.01
     null_damping: float = 4.0
     null_stiffness: float = 4.0
-    limit_margin: float = 0.05
+    limit_margin: float = 0.1
     limit_stiffness: float = 400.0
     torque_limits: bool = False
 
@@ -171,6 +171,10 @@ class GAParams:
             inside the URDF limits (item II), so that the drift of the posture
             during the motion does not run into a limit at once.
         clearance_margin: [m] smallest accepted robot-obstacle distance (item IV).
+        ground_margin: [m] smallest accepted height of the arm's bodies above the
+            ground (when ``PotentialParams.ground_rho_0 > 0``): small, so that a
+            target near the floor can still be placed (with 0.1 m a target below
+            z = 0.14 m was refused).
         trail: [m] when the planner gives the direction of travel, the platform
             must stay at least this far behind the end-effector along it (item IV).
         placement_radius: [m] half-size of the square of platform positions
@@ -192,6 +196,7 @@ class GAParams:
     manipulability_threshold: float = 0.08
     joint_margin: float = 0.1
     clearance_margin: float = 0.1
+    ground_margin: float = 0.01
     trail: float = 0.1
     placement_radius: float = 1.3
     repair_iterations: int = 4
@@ -228,7 +233,9 @@ class GAParams:
             "repair_platform_weight",
             "time_budget",
         )
-        _positive(self, "clearance_margin", "joint_margin", "trail", allow_zero=True)
+        _positive(
+            self, "clearance_margin", "ground_margin", "joint_margin", "trail", allow_zero=True
+        )
 
 
 @dataclass(frozen=True)
@@ -259,8 +266,9 @@ class PotentialParams:
         ground_rho_0: [m] influence distance of the ground plane z = 0 on the
             arm's bodies (Eq. 14 with the ground as the obstacle); 0 turns it
             off. 0.1: the paper's end-effector works 0.4-0.7 m above the ground,
-            out of reach of it, and a target near the floor stays reachable
-            (the rho_RT^n factor).
+            out of reach of it. A target that puts the arm within it of the
+            floor is refused before the run (the repulsion would hold the
+            end-effector short: 38 mm for z = 0.1 m), naming a smaller value.
     """
 
     xi: float = 0.5

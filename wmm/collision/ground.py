@@ -120,14 +120,18 @@ def ground_bodies(geometry: RobotGeometry, samples: int = 16, seed: int = 0) -> 
     return (lows.max(axis=0) - lows.min(axis=0)) > 1e-6
 
 
-def ground_clearances(geometry: RobotGeometry, Q: np.ndarray) -> np.ndarray:
-    """(N,) smallest ground distance [m] of the bodies the arm moves up and down
-    (:func:`ground_bodies`) at each row of ``Q`` (N, nq); ``inf`` for a robot without such bodies."""
-    arm = ground_bodies(geometry)
+def ground_clearances(
+    geometry: RobotGeometry, Q: np.ndarray, bodies: np.ndarray | None = None
+) -> np.ndarray:
+    """(N,) smallest ground distance [m] of ``bodies`` (n_bodies,) bool (default
+    :func:`ground_bodies`, the bodies the arm moves up and down) at each row of
+    ``Q`` (N, nq) or for one ``q`` (nq,); ``inf`` for a robot without such bodies."""
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    arm = ground_bodies(geometry) if bodies is None else np.asarray(bodies, dtype=bool)
     out = np.full(len(Q), np.inf)
     if not arm.any():
         return out
-    for i, q in enumerate(np.atleast_2d(Q)):
+    for i, q in enumerate(Q):
         R, p, _ = geometry.element_poses(q)
         out[i] = float(ground_distances(geometry, R, p).distance[arm].min())
     return out

@@ -153,9 +153,13 @@ class ComputedTorqueController:
         self.torque_limit = np.array(limit, dtype=float)
         B = robot.input_matrix
         self._B_inv = None if np.array_equal(B, np.eye(robot.nv)) else np.linalg.inv(B)
+        # The band the limit spring leaves free: the URDF limits less the margin, never
+        # narrower than the joint's mid-point; continuous joints have none.
         m = self.params.limit_margin
-        lo, hi = robot.arm_lower + m, robot.arm_upper - m
-        self._limit_lo, self._limit_hi = np.minimum(lo, hi), np.maximum(lo, hi)
+        mid = 0.5 * (robot.arm_lower + robot.arm_upper)
+        cont = robot.arm_continuous
+        self._limit_lo = np.where(cont, -np.inf, np.minimum(robot.arm_lower + m, mid))
+        self._limit_hi = np.where(cont, np.inf, np.maximum(robot.arm_upper - m, mid))
         self._kp = self.gains.kp
         self._kv = self.gains.kv
         self._thr = self.params.sigma_threshold

@@ -161,10 +161,16 @@ def pick_ee_frame(model: pin.Model, ee_frame: str | None, path: Path) -> str:
         for candidate in ("ee_link", "ee", "end_effector"):
             if model.existFrame(candidate):
                 return candidate
-        bodies = [f.name for f in model.frames if f.type == pin.BODY]
+        bodies = [f for f in model.frames if f.type == pin.BODY]
+        # The likeliest: the links at the end of the longest chain of joints from the base.
+        depth = {f.name: len(model.supports[f.parentJoint]) for f in bodies}
+        deepest = max(depth.values(), default=0)
+        tips = [n for n, k in depth.items() if k == deepest]
         raise ModelError(
-            f"{path}: no end-effector frame named 'ee_link', 'ee' or 'end_effector'; pass ee_frame= "
-            f"one of the links: {format_choices(bodies)}"
+            f"{path}: no end-effector frame named 'ee_link', 'ee' or 'end_effector'; name one "
+            f"(ee_frame=, --ee, or robot.ee_frame in a scenario): at the end of the longest "
+            f"joint chain are {format_choices(tips)}; all links: "
+            f"{format_choices([f.name for f in bodies])}"
         )
     if not model.existFrame(ee_frame):
         raise ModelError(

@@ -254,6 +254,12 @@ class Robot:
         """(n_arm,) read-only upper arm joint limits from the URDF [rad or m] (+pi for continuous)."""
         return self._arm_limits[1]
 
+    @property
+    def arm_continuous(self) -> np.ndarray:
+        """(n_arm,) read-only, True for continuous arm joints (no limits; their
+        ``arm_lower``/``arm_upper`` of -pi/+pi are only the range of one turn)."""
+        return _readonly(self._arm_cont.copy())
+
     def _limits(self) -> tuple[np.ndarray, np.ndarray]:
         lo = np.where(self._arm_cont, -np.pi, self.model.lowerPositionLimit[self._arm_iq])
         hi = np.where(self._arm_cont, np.pi, self.model.upperPositionLimit[self._arm_iq])

@@ -222,7 +222,9 @@ class PotentialField:
         self, X: np.ndarray, goal: np.ndarray, weights: np.ndarray
     ) -> tuple[float, np.ndarray, float]:
         """Eq. (14) with the ground plane as the obstacle, for the arm's bodies as placed:
-        ``(U, grad (5,), smallest ground clearance)``. The normal is ``+z``: it moves z_e only."""
+        ``(U, grad (5,), smallest ground clearance)``. The normal is ``+z``, so the
+        distance term moves z_e only; the rho_RT^n term, as for every obstacle,
+        pulls all five coordinates towards the goal."""
         p = self.params
         if p.ground_rho_0 <= 0.0 or not self._arm_bodies.any():
             return 0.0, np.zeros(5), float("inf")

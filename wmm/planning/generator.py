@@ -30,7 +30,7 @@ constraint, Eq. (5):
 **The genetic algorithm** (Section 3) runs at the start and whenever the arm's
 manipulability at the measured configuration falls below ``ga_trigger`` or a
 joint comes within half of the GA's joint margin of a limit (not more often than
-``ga_cooldown``, doubling while the same condition persists). Its platform placement becomes the
+``ga_cooldown``, doubling while a trigger of either kind persists). Its platform placement becomes the
 temporary target ``q_GA`` of Eq. (13), kept *relative to the end-effector it
 was computed for*: ``q_GA(t) = z_e,xy(t) + delta``, ``delta = q_GA - z_e,xy``
 at the GA's time, so that the platform keeps the well-conditioned placement
@@ -213,7 +213,6 @@ class PathGenerator:
         #: [rad or m] the GA's joint margin (set by the caller; the trigger uses half of it).
         self.joint_margin = 0.1
         self.ga_offset = None if ga_offset is None else np.array(ga_offset, dtype=float)
-        self._offset_heading = float(phi_start)  # the desired heading when ga_offset was set
         self._goal_offset = self.goal[3:] - self.goal[:2]
         self._state = _FilterState(
             X_start.copy(), X_start.copy(), np.zeros(5), np.zeros(5), float(phi_start)
@@ -278,7 +277,6 @@ class PathGenerator:
             self.ga_offset = (
                 np.array(res.q_ga, dtype=float) - np.asarray(ee_target, dtype=float)[:2]
             )
-            self._offset_heading = self._state.phi_d
         return event
 
     def _ga_trigger(self, q: np.ndarray) -> str | None:
@@ -293,28 +291,23 @@ class PathGenerator:
             return "singularity"
         margin = 0.5 * self.joint_margin
         arm = q[3:]
-        if np.any(arm < self.robot.arm_lower + margin) or np.any(
-            arm > self.robot.arm_upper - margin
-        ):
+        near = (arm < self.robot.arm_lower + margin) | (arm > self.robot.arm_upper - margin)
+        if np.any(near & ~self.robot.arm_continuous):
             return "joint limit"
         return None
 
     def temporary_offset(self, X: np.ndarray) -> np.ndarray | None:
         """(2,) delta of ``q_GA = z_e,xy + delta`` at the task position ``X`` (or None).
 
-        The GA's offset turns with the desired heading since the GA ran, so that
-        the arm keeps its posture relative to the platform (its first joint does
-        not wind up as the platform turns); within D of the target it is the
-        goal's own, world-fixed offset.
+        The offset is the GA's last one, fixed in the world frame; within D of
+        the target it is the goal's own. (Turning it with the desired heading
+        was tried: with the platform beside or ahead of the end-effector,
+        farther than d, the turned target drew the platform sideways, which
+        turned the heading further, and the robot circled; see docs/planning.md.)
         """
         if float(np.linalg.norm(X[:3] - self.goal[:3])) < self.field.params.D:
             return self._goal_offset
-        if self.ga_offset is None:
-            return None
-        turn = self._state.phi_d - self._offset_heading
-        c, s = math.cos(turn), math.sin(turn)
-        dx, dy = self.ga_offset
-        return np.array([c * dx - s * dy, s * dx + c * dy])
+        return self.ga_offset
 
     # --------------------------------------------------------------- update
     def _update(self, t: float, q: np.ndarray, last: ControlOutput | None) -> None:
@@ -345,7 +338,7 @@ class PathGenerator:
         lg.grad_rep.append(ev.grad_rep.copy())
         lg.clearance.append(clearance)
         lg.phi_d.append(self._state.phi_d)
-        # GA when the arm nears a singularity or a joint limit. While the same condition
+        # GA when the arm nears a singularity or a joint limit. While a trigger (of either kind)
         # persists, each new run waits twice as long as the last (a placement that did not
         # cure it is not tried again at every cooldown).
         if self.solver is not None:

@@ -30,7 +30,10 @@ Constraints, ``g <= 0``:
   ``u`` is given: the platform stays at least ``trail`` behind the end-effector
   along the way it is going (item IV: "the proposed displacement must consider
   the environment properties such as obstacle and target position"), so that
-  the platform never has to overtake the end-effector it carries.
+  the platform never has to overtake the end-effector it carries;
+* ``g_5 = ground_margin - ground(x)`` when a ground function is given: the
+  height of the arm's lowest point above the floor, with its own, smaller
+  margin (a target near the floor stays placeable).
 
 A Lamarckian repair pulls each candidate's end-effector onto the target with
 a few damped Newton steps (the arm joints first; the platform coordinates are
@@ -100,6 +103,8 @@ class PlacementProblem(Problem):
         clearance: batched clearance function, or ``None`` for no obstacles.
         travel: (2,) direction the end-effector is travelling in (unit), or
             ``None`` (no g_4).
+        ground: batched height of the arm's lowest point above the ground
+            ``(N, nq) -> (N,)`` [m], or ``None`` (no g_5).
     """
 
     def __init__(
@@ -110,8 +115,10 @@ class PlacementProblem(Problem):
         params: GAParams,
         clearance: ClearanceFn | None = None,
         travel: np.ndarray | None = None,
+        ground: ClearanceFn | None = None,
     ) -> None:
         self.robot = robot
+        self.ground_fn = ground
         self.q_now = np.array(q_now, dtype=float)
         self.target = np.array(target, dtype=float)
         self.params = params
@@ -128,11 +135,15 @@ class PlacementProblem(Problem):
         arm_lo, arm_hi = np.minimum(arm_lo, arm_hi), np.maximum(arm_lo, arm_hi)
         lo = np.concatenate([self.target[:2] - r, [self.q_now[2] - np.pi], arm_lo])
         hi = np.concatenate([self.target[:2] + r, [self.q_now[2] + np.pi], arm_hi])
+        # A continuous joint has no limits: one turn either way of where it is.
+        cont = np.concatenate([[False, False, False], robot.arm_continuous])
+        lo = np.where(cont, self.q_now - np.pi, lo)
+        hi = np.where(cont, self.q_now + np.pi, hi)
         lo = np.where(np.isfinite(lo), lo, -np.pi)
         hi = np.where(np.isfinite(hi), hi, np.pi)
         self.Mq = robot.configuration_inertia(self.q_now)
         self.evaluations = 0
-        n_constr = 2 + (clearance is not None) + (self.travel is not None)
+        n_constr = 2 + (clearance is not None) + (self.travel is not None) + (ground is not None)
         super().__init__(n_var=robot.nq, n_obj=2, n_ieq_constr=n_constr, xl=lo, xu=hi)
 
     def displacement(self, X: np.ndarray) -> np.ndarray:
@@ -175,6 +186,10 @@ class PlacementProblem(Problem):
             ahead = (X[:, :2] - self.target[:2]) @ self.travel
             cols.append(ahead + p.trail)
             measures["platform_ahead"] = ahead
+        if self.ground_fn is not None:
+            height = np.asarray(self.ground_fn(X), dtype=float)
+            cols.append(p.ground_margin - height)
+            measures["ground_clearance"] = height
         return np.column_stack(cols), measures
 
     def _evaluate(self, X, out, *args, **kwargs):

@@ -54,6 +54,8 @@ class RedundancyResult(NamedTuple):
         ee_error: [m] its end-effector error.
         manipulability: its arm manipulability.
         clearance: [m] its clearance (``inf`` without a scene).
+        ground_clearance: [m] its arm's lowest point above the ground (``inf``
+            without a ground function).
         pareto_X: (k, nq) the final non-dominated candidates.
         pareto_F: (k, 2) their objectives.
         pareto_G: (k, n_constr) their constraint values (``<= 0`` satisfied).
@@ -73,6 +75,7 @@ class RedundancyResult(NamedTuple):
     ee_error: float
     manipulability: float
     clearance: float
+    ground_clearance: float
     pareto_X: np.ndarray
     pareto_F: np.ndarray
     pareto_G: np.ndarray
@@ -100,14 +103,21 @@ class RedundancyResolver:
         params: GA parameters (:class:`~wmm.params.GAParams`).
         clearance: batched clearance ``(N, nq) -> (N,)`` from the FCL scene,
             or ``None`` when there are no obstacles.
+        ground: batched height ``(N, nq) -> (N,)`` [m] of the arm's lowest point
+            above the ground (kept above ``params.ground_margin``), or ``None``.
     """
 
     def __init__(
-        self, robot: Robot, params: GAParams | None = None, clearance: ClearanceFn | None = None
+        self,
+        robot: Robot,
+        params: GAParams | None = None,
+        clearance: ClearanceFn | None = None,
+        ground: ClearanceFn | None = None,
     ) -> None:
         self.robot = robot
         self.params = params or GAParams()
         self.clearance = clearance
+        self.ground = ground
         self.calls = 0
 
     def solve(
@@ -136,7 +146,7 @@ class RedundancyResolver:
         seed = p.seed if seed is None else int(seed)
         t0 = time.perf_counter()
         self.calls += 1
-        problem = PlacementProblem(robot, q_now, target, p, self.clearance, travel)
+        problem = PlacementProblem(robot, q_now, target, p, self.clearance, travel, self.ground)
         rng = np.random.default_rng(seed)
         X0 = self._initial_population(problem, q_now, previous, rng)
         algorithm = NSGA2(
@@ -223,6 +233,9 @@ class RedundancyResolver:
         err = float(measures["ee_error"][0])
         manip = float(measures["manipulability"][0])
         clear = float(measures["clearance"][0]) if "clearance" in measures else math.inf
+        height = (
+            float(measures["ground_clearance"][0]) if "ground_clearance" in measures else math.inf
+        )
         if not success:
             problems = []
             if err > p.ee_tolerance:
@@ -236,6 +249,11 @@ class RedundancyResolver:
             if clear < p.clearance_margin:
                 problems.append(
                     f"clearance {clear:.4g} m < margin {p.clearance_margin:g} m (target inside or next to an obstacle?)"
+                )
+            if height < p.ground_margin:
+                problems.append(
+                    f"the arm's lowest point {height:.4g} m above the ground < margin {p.ground_margin:g} m "
+                    "(target too close to the floor?)"
                 )
             if "platform_ahead" in measures and measures["platform_ahead"][0] > -p.trail:
                 problems.append(
@@ -262,6 +280,7 @@ class RedundancyResolver:
             ee_error=err,
             manipulability=manip,
             clearance=clear,
+            ground_clearance=height,
             pareto_X=X,
             pareto_F=F,
             pareto_G=G,

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import __version__
-from ..collision import RobotGeometry, ground_clearances
+from ..collision import RobotGeometry, ground_bodies, ground_clearances
 from ..control import ComputedTorqueController
 from ..planning import PathGenerator, PotentialField
 from ..redundancy import RedundancyResolver, RedundancyResult
@@ -69,6 +69,17 @@ def _target_placement(sc: Scenario, b: Built, resolver: RedundancyResolver) -> R
             "target.ee",
             f"{target.tolist()} is out of reach: the GA at the target found no placement: {res.reason}",
         )
+    rho_g = sc.potential.ground_rho_0
+    if res.ground_clearance < rho_g:
+        # Within the ground's influence at the target, its repulsion balances the attraction
+        # short of it (measured: 38 mm short for a target at z = 0.1 m with rho_g = 0.1 m).
+        raise sc.error(
+            "target.ee",
+            f"{target.tolist()} puts the arm's lowest point {res.ground_clearance:.3f} m above the "
+            f"ground, inside potential.ground_rho_0 = {rho_g:g} m: the ground's repulsion would "
+            f"hold the end-effector short of the target; set potential.ground_rho_0 below "
+            f"{res.ground_clearance:.3f} (0 turns the ground off)",
+        )
     return res
 
 
@@ -95,18 +106,20 @@ def run_scenario(
     # The GA only needs to know whether a candidate keeps its margin: capping the query lets the
     # broad phase skip every obstacle farther than 1 m beyond it (a GA result's clearance is capped too).
     cap = sc.ga.clearance_margin + 1.0
-    ground = sc.potential.ground_rho_0 > 0.0
+    low_bodies = ground_bodies(b.geometry)  # the bodies the arm moves up and down
 
     def clearance_fn(Q):
-        # Obstacles, and the ground for the bodies the arm moves up and down.
-        c = (
-            b.scene.clearances(b.geometry, Q, max_distance=cap)
-            if sc.obstacles
-            else np.full(len(Q), cap)
-        )
-        return np.minimum(c, ground_clearances(b.geometry, Q)) if ground else c
+        return b.scene.clearances(b.geometry, Q, max_distance=cap)
 
-    resolver = RedundancyResolver(robot, sc.ga, clearance=clearance_fn)
+    def ground_fn(Q):
+        return ground_clearances(b.geometry, Q, low_bodies)
+
+    resolver = RedundancyResolver(
+        robot,
+        sc.ga,
+        clearance=clearance_fn if sc.obstacles else None,
+        ground=ground_fn if sc.potential.ground_rho_0 > 0.0 and low_bodies.any() else None,
+    )
     target_ga = None
     if sc.target.platform is None:
         target_ga = _target_placement(sc, b, resolver)
@@ -167,12 +180,21 @@ def run_scenario(
 
 
 def _joint_limits(robot, traj, after: np.ndarray) -> dict:
-    """Per joint that leaves its URDF limits: the largest excess [rad or m] and the time outside."""
+    """Per joint that leaves its URDF limits: the largest excess [rad or m], the time outside
+    [s] and the largest excess after the start transient (None if it never ended)."""
     out = {}
     dt = float(traj.t[1] - traj.t[0]) if len(traj.t) > 1 else 0.0
-    for k, (name, lo, hi) in enumerate(
-        zip(robot.arm_joint_names, robot.arm_lower, robot.arm_upper, strict=True)
+    for k, (name, lo, hi, cont) in enumerate(
+        zip(
+            robot.arm_joint_names,
+            robot.arm_lower,
+            robot.arm_upper,
+            robot.arm_continuous,
+            strict=True,
+        )
     ):
+        if cont:  # a continuous joint has no limits
+            continue
         x = traj.q[:, 3 + k]
         excess = np.maximum(x - hi, lo - x)
         outside = excess > 1e-9
@@ -182,9 +204,10 @@ def _joint_limits(robot, traj, after: np.ndarray) -> dict:
                 "unit": "m" if kind.startswith("JointModelP") else "rad",
                 "max_excess": float(excess.max()),
                 "time_outside_s": float(outside.sum() * dt),
+                # None: the start transient never ended.
                 "max_excess_after_transient": float(np.maximum(excess[after], 0.0).max())
                 if after.any()
-                else 0.0,
+                else None,
             }
     return out
 
@@ -205,7 +228,9 @@ def _summary(sc, b, traj, planner, target_ga, goal, clearance, ground, resolver,
     collisions = int(np.count_nonzero(clearance <= 0.0))
     ground_contacts = int(np.count_nonzero(ground <= 0.0))
     limits = _joint_limits(robot, traj, after_mask)
-    late_limits = {k: v for k, v in limits.items() if v["max_excess_after_transient"] > 0.0}
+    late_limits = {
+        k: v for k, v in limits.items() if (v["max_excess_after_transient"] or 0.0) > 0.0
+    }
     goal_reached = bool(planner.goal_reached)
     problems = []
     if collisions:
@@ -280,6 +305,7 @@ def _summary(sc, b, traj, planner, target_ga, goal, clearance, ground, resolver,
             "q": [float(x) for x in target_ga.q],
             "manipulability": target_ga.manipulability,
             "clearance_m": target_ga.clearance,
+            "ground_clearance_m": target_ga.ground_clearance,
             "generations": target_ga.generations,
             "wall_time_s": target_ga.wall_time,
         },
