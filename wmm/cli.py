@@ -339,7 +339,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     s = outcome.summary
     print(
         f"{'success' if s['success'] else 'FAILED'}: {s['reason']}\n"
-        f"  end-effector {_length(s['final_ee_error_m'])} from the target; {_clearance(s)}; "
+        f"  at the end: end-effector {_length(s['final_ee_error_m'])} from the target; {_clearance(s)}; "
         f"min manipulability after the start transient {_maybe(s['min_manipulability_after_transient'], '.4f')}\n"
         f"  {s['ga_calls']} GA calls, {s['sim_time_s']:.2f} s simulated in {s['wall_time_s']:.1f} s "
         f"({s['steps']} steps); results in {out_dir}"
