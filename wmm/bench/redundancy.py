@@ -5,7 +5,8 @@ position of the desired start (what the planner does at t = 0). Warm: the same
 search for a target 5 cm away, seeded with the cold result (what the planner
 does when it runs the GA again during the motion). TIAGo: the same from its
 mid-range posture. Obstacles: the paper's four cylinders (the clearance
-constraint is evaluated by FCL for every candidate).
+constraint is evaluated by FCL for every candidate, the query capped at
+``clearance_margin + 1 m`` as in a run).
 """
 
 from __future__ import annotations
@@ -47,12 +48,14 @@ def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
     geometry = RobotGeometry(robot)
     q, target, params = _case(robot)
     repeats = 1 if quick else 9
+    cap = params.clearance_margin + 1.0
     cold_t, warm_t, evals, wall = [], [], 0, 0.0
     for k in range(repeats):
         resolver = RedundancyResolver(
             robot,
             GAParams(**{**params.__dict__, "seed": k}),
-            clearance=lambda Q: scene.clearances(geometry, Q),
+            # capped as in the runner (wmm.scenario.runner): the GA only needs the margin
+            clearance=lambda Q: scene.clearances(geometry, Q, max_distance=cap),
         )
         t0 = time.perf_counter()
         cold = resolver.solve(q, target)
