@@ -204,20 +204,36 @@ def test_penetrating_pairs_are_collisions_with_depth(paper_robot, ee_only, rng):
             check_pair_geometry(p, atol=1e-6)
 
 
-def test_deep_penetration_is_fast_and_reported(paper_robot, paper_geometry, ee_only):
+def test_deep_penetration_skips_epa_and_is_reported(
+    paper_robot, paper_geometry, ee_only, monkeypatch
+):
     """A body on an obstacle's axis, deep inside: MPR's depth (EPA would take ~0.5 s), d <= 0.
 
     The robot at the origin inside a cylinder of radius 0.3 around the origin:
     link_1 (r = 0.04) is coaxial with it, and the ee sphere is put at its centre.
+    The guard is checked by recording which pairs get FCL's signed query (EPA),
+    not by timing it.
     """
-    import time
+    import fcl
 
     q = np.array([0.0, 0.0, 0.0, 0.0, 0.3, -1.2])
     scene = Scene([Cylinder(0.0, 0.0, 0.3)])
-    t0 = time.perf_counter()
+    signed_elements = []
+    real_distance = fcl.distance
+    element_of_object = {id(e.object): k for k, e in enumerate(paper_geometry.elements)}
+
+    def recording_distance(o1, o2, request=None, result=None):
+        if request is not None and request.enable_signed_distance:
+            signed_elements.append(element_of_object.get(id(o1), element_of_object.get(id(o2))))
+        return real_distance(o1, o2, request, result)
+
+    monkeypatch.setattr(fcl, "distance", recording_distance)
     report = scene.distances(paper_geometry, q, max_distance=1.0)
-    elapsed = time.perf_counter() - t0
-    assert elapsed < 0.1, f"{elapsed:.3f} s: the EPA guard did not engage"
+    monkeypatch.undo()
+    link_1_index = paper_geometry.body_index("link_1")
+    link_1_elements = set(np.flatnonzero(paper_geometry.body_of_element == link_1_index))
+    assert not link_1_elements & set(signed_elements), "EPA ran on the deep link_1 pair"
+    assert signed_elements, "no pair got the signed query: the shallow pairs should"
     link_1 = pair_of(report, "link_1", 0)
     assert link_1.in_collision and link_1.distance < -scene.exact_depth_limit
     assert report.collision and report.min_distance <= link_1.distance

@@ -28,7 +28,7 @@ def test_unsigned_distance_of_overlapping_shapes_is_negative_without_points():
     result = fcl.DistanceResult()
     d = fcl.distance(a, b, UNSIGNED, result)
     assert d < 0.0
-    assert d != -0.2  # not the signed distance
+    assert d == -1.0  # FCL's overlap flag, not the signed distance (-0.2)
     box, cyl = (
         placed(fcl.Box(0.8, 0.5, 0.25), [0, 0, 0.175]),
         placed(fcl.Cylinder(0.3, 2), [0.6, 0, 1]),

@@ -205,8 +205,21 @@ def test_paper_scenario_is_planned_around_the_obstacles(paper_robot, paper_plan)
     # The path goes around obstacle 3, which the straight line from start to target crosses.
     d3 = np.linalg.norm(run.X[:, 3:] - [5.5, 10.0], axis=1)
     assert d3.min() > 2.0
-    # The heading follows Eq. (5) from the planned platform velocity.
-    assert np.isfinite(planner.heading)
+    # The desired heading follows Eq. (5) along the planned platform path: on central
+    # differences of (x_cd, y_cd, phi_d), d phi' = y' cos phi - x' sin phi up to the
+    # discretisation (measured: at most 2.3e-5 m/s at a speed of 0.4 m/s, and the turn
+    # rate within 0.05 % where it exceeds 0.2 rad/s; with 1.1 d it is 9 % off).
+    lg = planner.log
+    phi = np.interp(run.t, np.array(lg.t), np.unwrap(np.array(lg.phi_d)))
+    dt = run.t[1] - run.t[0]
+    dx, dy = (run.X_d[2:, 3:] - run.X_d[:-2, 3:]).T / (2 * dt)
+    dphi = (phi[2:] - phi[:-2]) / (2 * dt)
+    lateral = dy * np.cos(phi[1:-1]) - dx * np.sin(phi[1:-1])
+    d = planner.robot.offset
+    assert np.abs(lateral - d * dphi).max() < 1e-4, np.abs(lateral - d * dphi).max()
+    turning = np.abs(dphi) > 0.2
+    assert turning.sum() > 100  # the path turns: the check has something to check
+    assert np.abs(lateral[turning] / (d * dphi[turning]) - 1.0).max() < 0.01
 
 
 def test_gnron_ge_cui_reaches_classic_does_not(paper_robot):

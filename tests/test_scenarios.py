@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -194,6 +195,11 @@ def test_shipped_scenarios_run_and_succeed(runs, path):
         "steps",
     ):
         assert key in summary
+    # Every key the run writes is documented in docs/cli.md (the summary.json item).
+    cli_doc = (REPO / "docs" / "cli.md").read_text()
+    item = cli_doc[cli_doc.index("* `summary.json`:") : cli_doc.index("`success` is true only")]
+    documented = set(re.findall(r"`([a-z_0-9]+)`", item))
+    assert set(summary) <= documented, sorted(set(summary) - documented)
     for name in PLOT_FILES:
         assert (d / name).stat().st_size > 10_000, name
     with (d / "trajectory.csv").open() as f:
@@ -304,6 +310,20 @@ def test_run_with_live_view(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "live view: http://127.0.0.1:" in err
     assert (out / "summary.json").is_file()
+
+
+def test_same_scenario_gives_bit_identical_runs():
+    """The first 3 s of the paper's scenario (both GA calls, the start transient), twice."""
+    from wmm.scenario import load_scenario, run_scenario
+
+    sc = load_scenario(REPO / "scenarios" / "imece2014.yaml")
+    a, b = run_scenario(sc, duration=3.0), run_scenario(sc, duration=3.0)
+    assert len(a.trajectory.t) > 100
+    for name in ("q", "v", "tau", "X_d"):
+        assert np.array_equal(getattr(a.trajectory, name), getattr(b.trajectory, name)), name
+    assert a.summary["target_ga"] == b.summary["target_ga"] | {
+        "wall_time_s": a.summary["target_ga"]["wall_time_s"]
+    }
 
 
 @pytest.mark.slow

@@ -65,8 +65,12 @@ def test_tracks_circle_and_line(tracking_run):
 
 
 def _fd_constraint_residual(tr, d):
-    """Eq. (5) on central differences of the recorded configuration: what the integrated
-    motion does, independent of the velocity map the integrator used (O(dt^2) error)."""
+    """Eq. (5) on central differences of the recorded configuration (O(dt^2) error).
+
+    It checks the simulator's configuration update (Eq. 6, written in the
+    integrator) against Eq. (5), through the motion it produced; the velocity
+    map of the dynamics is checked by ``Trajectory.constraint_residual`` (on
+    Pinocchio's own platform-point velocity) and by the kinematics tests."""
     q, dt = tr.q, tr.t[1] - tr.t[0]
     dx, dy, dphi = (q[2:, :3] - q[:-2, :3]).T
     phi = q[1:-1, 2]
@@ -157,9 +161,10 @@ def test_reference_through_singularity_is_damped(paper_robot):
     tr = Simulator(paper_robot, params=SimParams(duration=ref.duration + 3.0)).run(ref, q0)
     assert tr.status == "completed", tr.reason
     assert tr.damped.any()
-    assert np.all(np.isfinite(tr.tau)) and np.abs(tr.tau).max() < 100.0
+    # measured: 5.2 N m at most, the error back to 4e-9 m (docs/control.md)
+    assert np.all(np.isfinite(tr.tau)) and np.abs(tr.tau).max() < 20.0
     assert tr.sigma_min.min() < ControlParams().sigma_threshold
-    assert np.linalg.norm(tr.e[-1]) < 0.02
+    assert np.linalg.norm(tr.e[-1]) < 1e-6
     assert np.abs(tr.constraint_residual).max() < 1e-9
 
 

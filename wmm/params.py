@@ -62,8 +62,9 @@ class ControlParams:
         zeta: [-] damping ratio; 1 is the paper's "critical damping".
         sigma_threshold: [m/rad] smallest singular value of the task Jacobian
             below which the damped inverse engages. The paper's robot has
-            sigma_min <= R/2 ~ 0.047 m/rad far from singularities (the platform
-            rows); 0.01 is below the 5th percentile of random configurations.
+            sigma_min <= R d / (sqrt(2) b) ~ 0.047 m/rad far from singularities
+            (the smaller singular value of the platform rows); 0.01 is below the
+            5th percentile of random configurations (0.0138).
         damping_max: [m/rad] largest damping lambda of the damped inverse,
             reached at sigma_min = 0 (variable damping,
             ``lambda^2 = lambda_max^2 (1 - (sigma/threshold)^2)``). It bounds
@@ -118,7 +119,7 @@ class SimParams:
         duration: [s] simulated time; 100 s is the paper's (Figs. 3-8).
         max_task_error: [m] stop when the task error |X_d - X| exceeds this
             (divergence); 2 m is well beyond any tracking transient.
-        record_every: [steps] record one sample every so many control updates.
+        record_every: [control updates] record one sample every so many control updates.
     """
 
     dt: float = 1e-3
@@ -178,14 +179,17 @@ class GAParams:
         trail: [m] when the planner gives the direction of travel, the platform
             must stay at least this far behind the end-effector along it (item IV).
         placement_radius: [m] half-size of the square of platform positions
-            searched around the end-effector target: the arm's horizontal reach
-            (l2 + l3 = 1 m) plus a margin for the platform body.
+            searched around the end-effector target: 1 m would do for the paper's
+            robot (its end-effector is at most l2 + l3 = 1 m horizontally from
+            P_c); 0.3 m more for arms mounted away from the platform point (TIAGo).
         repair_iterations: [-] damped Newton steps that pull each candidate's
             end-effector onto the target (a Lamarckian repair; item I).
         repair_platform_weight: [-] how much stiffer the platform coordinates
             are than the arm joints in the repair (the arm moves first).
         seed: [-] seed of the random generator; the same seed gives the same result.
-        time_budget: [s] wall-clock budget of one call.
+        time_budget: [s] wall-clock budget of one call: a hundred times a usual
+            call (0.04-0.2 s), so that it stops only a search gone wrong; it is
+            the one input that makes a result depend on the machine's speed.
     """
 
     pop_size: int = 40

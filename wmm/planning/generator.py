@@ -452,8 +452,12 @@ class PathGenerator:
             xd_prev = s.Xd_dot
             s.Xd_dot = s.Xd_dot + h * s.Xd_ddot
             s.X_d = s.X_d + 0.5 * h * (xd_prev + s.Xd_dot)
-            vx, vy = s.Xd_dot[3], s.Xd_dot[4]
-            s.phi_d += h * (vy * math.cos(s.phi_d) - vx * math.sin(s.phi_d)) / d  # Eq. (5)
+            # Eq. (5) with the sub-step's mean velocity (the one X_d moved with) and a
+            # midpoint heading: second order, like the X_d update.
+            vx = 0.5 * (xd_prev[3] + s.Xd_dot[3])
+            vy = 0.5 * (xd_prev[4] + s.Xd_dot[4])
+            half = s.phi_d + 0.5 * h * (vy * math.cos(s.phi_d) - vx * math.sin(s.phi_d)) / d
+            s.phi_d += h * (vy * math.cos(half) - vx * math.sin(half)) / d
         s.Xd_ddot = w * w * (s.Z_p - s.X_d) - 2.0 * w * s.Xd_dot
 
 
