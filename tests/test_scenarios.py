@@ -74,6 +74,18 @@ BAD_CASES = {
     ),
     "29_platform_target_inside.yaml": (":10: target.platform:", "is inside obstacles[0]"),
     "30_target_below_ground.yaml": (":7: target.ee:", "z = -0.2 m is below the ground"),
+    "31_duration_below_dt.yaml": (
+        ":9: simulation.duration:",
+        "0.0001 s is shorter than one step (simulation.dt = 0.001 s)",
+    ),
+    "32_record_period.yaml": (
+        ":9: simulation.record_every:",
+        "one sample every 0.5 s; at most 0.1 s",
+    ),
+    "33_max_task_error.yaml": (
+        ":11: simulation.max_task_error:",
+        "0.01 m is less than the task error at the start, 0.5659 m",
+    ),
 }
 
 
@@ -408,3 +420,132 @@ def test_continuous_arm_joints_have_no_limits(tmp_path):
     with (out / "trajectory.csv").open() as f:
         theta1 = np.array([float(r["q_joint_1"]) for r in csv.DictReader(f)])
     assert theta1.max() > np.pi or theta1.min() < -np.pi  # it did turn past the one-turn range
+
+
+# ------------------------------------------------------------ edges found by using the CLI
+
+_FREE = """robot:
+  urdf: {urdf}
+start:
+  platform: [0.0, 0.0]
+  arm: [0.0, 0.3, -1.2]
+target:
+  ee: [2.0, 0.5, 0.6]
+simulation:
+  record_every: 7
+"""
+
+
+def _free_scenario(folder: Path, name: str = "free.yaml") -> Path:
+    path = folder / name
+    path.write_text(_FREE.format(urdf=REPO / "urdf" / "wmm.urdf"))
+    return path
+
+
+def test_no_obstacles_gives_empty_clearance_cells_and_the_final_state_is_a_sample(tmp_path, capsys):
+    """docs/cli.md: an empty clearance cell means no obstacles; the last row is the state at
+    the end of the run (record_every 7 does not divide the 1.0 s run)."""
+    out = tmp_path / "r"
+    scenario = _free_scenario(tmp_path)
+    code = main(["run", str(scenario), "--out", str(out), "--quiet", "--duration", "1.0"])
+    assert code == 1  # too short to arrive
+    with (out / "trajectory.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert {r["clearance"] for r in rows} == {""}
+    assert float(rows[-1]["t"]) == pytest.approx(1.0, abs=1e-9)
+    assert float(rows[-2]["t"]) == pytest.approx(0.994, abs=1e-9)  # every 7 ms before it
+    summary = json.loads((out / "summary.json").read_text())
+    final = [float(rows[-1][f"X_{c}"]) for c in ("x_e", "y_e", "z_e")]
+    assert summary["final_ee_position_m"] == pytest.approx(final, abs=1e-8)
+    assert summary["samples"] == len(rows)
+
+
+def test_a_stopped_run_ends_with_the_stop_state(paper_robot, tmp_path):
+    """The goal is checked by the planner between samples: the state it stopped at is the
+    last sample whatever record_every."""
+    from wmm.scenario import load_scenario, run_scenario
+
+    free = load_scenario(_free_scenario(tmp_path))
+    free = dataclasses.replace(
+        free, simulation=dataclasses.replace(free.simulation, record_every=97)
+    )
+    outcome = run_scenario(free)
+    traj = outcome.trajectory
+    assert outcome.summary["goal_reached"], outcome.summary["reason"]
+    assert traj.t[-1] == pytest.approx(outcome.summary["sim_time_s"], abs=1e-9)
+    assert (traj.t[-1] * 1000) % 97 != 0  # not on the record grid: recorded because it ended
+    assert outcome.summary["final_ee_error_m"] == pytest.approx(
+        float(np.linalg.norm(paper_robot.ee_position(traj.q[-1]) - [2.0, 0.5, 0.6])), abs=1e-12
+    )
+
+
+def test_file_name_with_a_space_gives_a_safe_name(tmp_path, capsys):
+    scenario = _free_scenario(tmp_path, "my scenario.yaml")
+    assert main(["validate", str(scenario)]) == EXIT_OK
+    assert "ok (my_scenario:" in capsys.readouterr().out
+
+
+def test_unwritable_out_is_refused_before_running(tmp_path, capsys):
+    """/proc passes a permission check but takes no new folder: refused before the run."""
+    code = main(["run", str(_free_scenario(tmp_path)), "--out", "/proc/wmm-results", "--quiet"])
+    err = capsys.readouterr().err
+    assert code == EXIT_BAD_INPUT, err
+    assert "cannot write the results into /proc/wmm-results" in err
+
+
+def test_duration_below_one_step_is_refused(tmp_path, capsys):
+    code = main(["run", str(_free_scenario(tmp_path)), "--duration", "0.0001", "--quiet"])
+    assert code == EXIT_BAD_INPUT
+    assert "--duration 0.0001 s is shorter than one step (simulation.dt = 0.001 s" in (
+        capsys.readouterr().err
+    )
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["run", "{s}", "--wait"], "--wait needs --view"),
+        (["run", "{s}", "--wait", "--open"], "--wait and --open need --view"),
+        (["view", "{d}", "--open"], "--open needs --live"),
+    ],
+)
+def test_wait_and_open_need_a_live_view(tmp_path, capsys, argv, message):
+    scenario = _free_scenario(tmp_path)
+    argv = [a.format(s=scenario, d=tmp_path) for a in argv]
+    assert main(argv) == EXIT_BAD_INPUT
+    assert message in capsys.readouterr().err
+
+
+def test_validate_runs_the_target_placement(tmp_path, capsys):
+    """A target within the sampled reach, 2 cm outside a cylinder: no placement keeps the
+    clearance margin. validate says so (it used to say ok, and run refused it)."""
+    path = tmp_path / "near.yaml"
+    path.write_text(
+        _FREE.format(urdf=REPO / "urdf" / "wmm.urdf").replace(
+            "target:\n  ee: [2.0, 0.5, 0.6]",
+            "obstacles:\n  - {type: cylinder, x: 5.5, y: 10.0, radius: 2.0}\n"
+            "target:\n  ee: [5.5, 12.02, 0.7]",
+        )
+    )
+    assert main(["validate", str(path)]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "target.ee: [5.5, 12.02, 0.7] is out of reach: the GA at the target" in err
+
+
+@pytest.mark.parametrize(
+    ("damage", "message"),
+    [
+        (lambda text: text[: len(text) // 2], "cells, the header has"),
+        (lambda text: text.replace("\n0,", "\nabc,", 1), "'abc' is not a number"),
+    ],
+    ids=["cut-off", "not-a-number"],
+)
+def test_view_of_a_damaged_trajectory_names_the_line(tmp_path, capsys, damage, message):
+    out = tmp_path / "r"
+    main(["run", str(_free_scenario(tmp_path)), "--out", str(out), "--quiet", "--duration", "0.5"])
+    csv_path = out / "trajectory.csv"
+    csv_path.write_text(damage(csv_path.read_text()))
+    capsys.readouterr()
+    assert main(["view", str(out)]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert f"{csv_path}:" in err and message in err and "internal error" not in err

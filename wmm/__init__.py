@@ -16,10 +16,35 @@ from .errors import (
     ViewerError,
     WmmError,
 )
-from .model import DynamicsTerms, Robot, singularity_measures
-from .resources import example_robot_data_share, paper_urdf, resolve_robot_path
 
 __version__ = "0.1.0"
+
+# The model layer (Pinocchio, yourdfpy, trimesh) is imported on first use, not by
+# ``import wmm``: the command line starts fast and handles Ctrl-C from its first line
+# (trimesh's imports swallow a KeyboardInterrupt that arrives while they run).
+_LAZY = {
+    "DynamicsTerms": "model",
+    "Robot": "model",
+    "singularity_measures": "model",
+    "example_robot_data_share": "resources",
+    "paper_urdf": "resources",
+    "resolve_robot_path": "resources",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'wmm' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "ConfigurationError",

@@ -42,6 +42,51 @@ EXIT_SIM = 3
 EXIT_INTERNAL = 4
 EXIT_INTERRUPTED = 130
 
+
+class _InterruptLatch:
+    """Ctrl-C that cannot be lost.
+
+    Python turns SIGINT into a KeyboardInterrupt wherever the program is; some
+    imports (trimesh, under yourdfpy) catch BaseException around optional
+    imports and swallow it, and the run went on. The handler here also sets a
+    flag, and :meth:`check` (at every progress update and before results are
+    written) raises again when it is set.
+    """
+
+    def __init__(self) -> None:
+        self.interrupted = False
+
+    def __call__(self, signum, frame) -> None:
+        self.interrupted = True
+        raise KeyboardInterrupt
+
+    def check(self) -> None:
+        if self.interrupted:
+            raise KeyboardInterrupt
+
+    def install(self) -> None:
+        import signal
+        import threading
+
+        self.interrupted = False
+        if threading.current_thread() is threading.main_thread() and (
+            signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        ):
+            signal.signal(signal.SIGINT, self)
+
+    def uninstall(self) -> None:
+        import signal
+        import threading
+
+        if (
+            threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is self
+        ):
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+_latch = _InterruptLatch()
+
 log = logging.getLogger("wmm")
 
 
@@ -184,8 +229,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return EXIT_BAD_INPUT
+    _latch.install()
     try:
-        return int(args.func(args))
+        code = int(args.func(args))
+        _latch.check()
+        return code
     except WmmError as exc:
         if args.debug:
             raise
@@ -203,6 +251,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERNAL
+    finally:
+        _latch.uninstall()
 
 
 # ---------------------------------------------------------------- commands
@@ -264,6 +314,9 @@ def _check_writable_file(path) -> None:
         raise WmmError(f"--html {path}: is a folder; give a file name")
     if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
         raise WmmError(f"--html {path}: the folder {folder} does not exist or is not writable")
+    from .results.writer import probe_writable
+
+    probe_writable(folder, f"--html {path}")
 
 
 def _finite_positive(text: str) -> float:
@@ -277,15 +330,24 @@ def _finite_positive(text: str) -> float:
     return value
 
 
+def _needs(args: argparse.Namespace, flag: str) -> None:
+    """--wait and --open only mean something with --view (run) or --live (view)."""
+    from .errors import WmmError
+
+    given = [name for name, on in (("--wait", args.wait), ("--open", args.open_browser)) if on]
+    if given and not getattr(args, flag):
+        raise WmmError(f"{' and '.join(given)} {'needs' if len(given) == 1 else 'need'} --{flag}")
+
+
 def _cmd_validate(args: argparse.Namespace) -> int:
     from .errors import WmmError
-    from .scenario import build, load_scenario
+    from .scenario import check_scenario, load_scenario
 
     failed = 0
     for path in args.scenario:  # every file is checked, whatever the ones before it gave
         try:
             sc = load_scenario(path)
-            b = build(sc)
+            b, _ = check_scenario(sc)
         except WmmError as exc:
             if args.debug:
                 raise
@@ -306,7 +368,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .results import check_output_dir, save_outcome
     from .scenario import load_scenario, run_scenario
 
+    _latch.check()  # a Ctrl-C during the imports above may have been swallowed by them
+    _needs(args, "view")
     sc = load_scenario(args.scenario)
+    if args.duration is not None and args.duration < sc.simulation.dt:
+        from .errors import WmmError
+
+        raise WmmError(
+            f"--duration {args.duration:g} s is shorter than one step "
+            f"(simulation.dt = {sc.simulation.dt:g} s of {args.scenario})"
+        )
     out_dir = Path(args.out) if args.out else Path("results") / sc.name
     # Everything that can be checked before the run is: a bad --out or --html costs no run.
     check_output_dir(out_dir)
@@ -321,12 +392,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"live view: {viewer.url}", file=sys.stderr)
         callback = viewer.callback
     bar = ProgressBar(f"{sc.name} ", enabled=not args.quiet)
+
+    def progress(t: float, duration: float) -> None:
+        _latch.check()
+        bar(t, duration)
+
     try:
-        outcome = run_scenario(sc, progress=bar, callback=callback, duration=args.duration)
+        outcome = run_scenario(sc, progress=progress, callback=callback, duration=args.duration)
     finally:
         bar.close()
         if viewer is not None:
             viewer.close()
+    _latch.check()
     html_writer = None
     if args.html or sc.outputs.html:
         from .viz import html_writer_for_outcome
@@ -384,6 +461,7 @@ def _clearance(s: dict) -> str:
 def _cmd_view(args: argparse.Namespace) -> int:
     from .viz import load_results, write_results_html
 
+    _needs(args, "live")
     if not args.live:
         path = write_results_html(args.results, args.html)
         print(f"animation: {path} (open it in a browser; it needs no network)")

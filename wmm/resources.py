@@ -99,6 +99,8 @@ def resolve_robot_path(spec: str | Path, base_dir: str | Path | None = None) -> 
     path = Path(text).expanduser()
     if not path.is_absolute() and base_dir is not None:
         path = (Path(base_dir) / path).resolve()
+    if path.is_dir():
+        raise ModelError(f"{path} is a folder, not a URDF file")
     if not path.is_file():
         raise ModelError(f"URDF file not found: {path}")
     return path

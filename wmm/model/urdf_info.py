@@ -65,6 +65,8 @@ class UrdfInfo:
         from ..resources import package_dirs_for
 
         path = Path(path)
+        if path.is_dir():
+            raise ModelError(f"{path} is a folder, not a URDF file")
         if not path.is_file():
             raise ModelError(f"URDF file not found: {path}")
         dirs = [*(package_dirs or []), *package_dirs_for(path)]

@@ -65,7 +65,21 @@ def check_output_dir(out: str | Path) -> Path:
         parent = parent.parent
     if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
         raise WmmError(f"cannot write the results: {parent} is not a writable folder")
+    probe_writable(parent, f"cannot write the results into {out}")
     return out
+
+
+def probe_writable(folder: Path, what: str) -> None:
+    """Create and remove a file in ``folder``: permissions alone miss read-only and
+    virtual file systems (``/proc``). Raises a WmmError starting with ``what``."""
+    try:
+        fd, name = tempfile.mkstemp(prefix=".wmm-probe-", dir=folder)
+        os.close(fd)
+        os.unlink(name)
+    except OSError as exc:
+        raise WmmError(
+            f"{what}: {folder} does not take new files ({exc.strerror or exc})"
+        ) from None
 
 
 @contextlib.contextmanager
@@ -81,7 +95,10 @@ def atomic_output_dir(out: str | Path) -> Iterator[Path]:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise WmmError(f"cannot create the output folder {parent}: {exc}") from exc
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
+    except OSError as exc:
+        raise WmmError(f"cannot write the results into {out}: {exc.strerror or exc}") from None
     umask = os.umask(0)
     os.umask(umask)
     os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private; results are ordinary files
@@ -179,28 +196,54 @@ def write_trajectory_csv(
     with path.open("w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
         w.writerow(header)
-        for row in cols:
-            w.writerow([f"{x:.9g}" for x in row])
+        for row in cols:  # non-finite values (no obstacles, no arm bodies): empty cells
+            w.writerow([f"{x:.9g}" if math.isfinite(x) else "" for x in row])
 
 
 def read_trajectory_csv(path: str | Path) -> dict[str, np.ndarray]:
     """trajectory.csv back as ``{column: (N,) array}``.
 
     Raises:
-        WmmError: the file is missing or has no header.
+        WmmError: the file is missing, has no header, or a row that is not
+            ``len(header)`` numbers (naming the line).
     """
     path = Path(path)
     if not path.is_file():
         raise WmmError(f"no trajectory file {path}")
+    rows = []
     with path.open(newline="", encoding="utf-8") as f:
         reader = csv.reader(f)
         try:
             header = next(reader)
         except StopIteration:
             raise WmmError(f"{path} is empty") from None
-        rows = [[float(x) if x not in ("", "nan") else math.nan for x in r] for r in reader]
+        except (csv.Error, UnicodeDecodeError) as exc:
+            raise WmmError(f"{path}:1: not a CSV header ({exc})") from None
+        try:
+            for r in reader:
+                line = reader.line_num
+                if len(r) != len(header):
+                    raise WmmError(
+                        f"{path}:{line}: {len(r)} cells, the header has {len(header)} "
+                        "(a damaged or cut-off file?)"
+                    )
+                try:
+                    rows.append([float(x) if x not in ("", "nan") else math.nan for x in r])
+                except ValueError:
+                    bad = next(x for x in r if x not in ("", "nan") and not _is_number(x))
+                    raise WmmError(f"{path}:{line}: {bad!r} is not a number") from None
+        except (csv.Error, UnicodeDecodeError) as exc:
+            raise WmmError(f"{path}:{reader.line_num}: not CSV ({exc})") from None
     data = np.array(rows, dtype=float).reshape(len(rows), len(header))
     return {name: data[:, i] for i, name in enumerate(header)}
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def write_all(out: str | Path, writers: list[tuple[str, Callable[[Path], None]]]) -> Path:

@@ -2,7 +2,7 @@
 
 from .build import Built, build, reach_envelope
 from .loader import key_lines, load_yaml
-from .runner import RunOutcome, run_scenario
+from .runner import RunOutcome, check_scenario, run_scenario
 from .schema import (
     DesiredStartSpec,
     OutputSpec,
@@ -24,6 +24,7 @@ __all__ = [
     "StartSpec",
     "TargetSpec",
     "build",
+    "check_scenario",
     "key_lines",
     "load_scenario",
     "load_yaml",

@@ -173,6 +173,13 @@ def build(sc: Scenario) -> Built:
     for k, obstacle in enumerate(sc.obstacles):
         if obstacle.distance_to_point(target) <= 0.0:
             raise sc.error("target.ee", f"{target.tolist()} is inside obstacles[{k}]")
+    e0 = float(np.linalg.norm(X_start - X0))
+    if e0 > sc.simulation.max_task_error:
+        raise sc.error(
+            "simulation.max_task_error",
+            f"{sc.simulation.max_task_error:g} m is less than the task error at the start, "
+            f"{e0:.4g} m (the desired start minus the start): the run would stop at t = 0",
+        )
     if sc.target.platform is not None:
         p = np.array(sc.target.platform)
         if float(np.linalg.norm(p - target[:2])) > reach + 1e-6:

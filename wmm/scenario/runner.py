@@ -19,7 +19,7 @@ from ..sim import Simulator, Trajectory
 from .build import Built, build
 from .schema import Scenario
 
-__all__ = ["RunOutcome", "run_scenario"]
+__all__ = ["RunOutcome", "check_scenario", "run_scenario"]
 
 log = logging.getLogger(__name__)
 
@@ -83,6 +83,41 @@ def _target_placement(sc: Scenario, b: Built, resolver: RedundancyResolver) -> R
     return res
 
 
+def _resolver(sc: Scenario, b: Built) -> RedundancyResolver:
+    """The GA of a run, with the scene's clearance and the ground as constraints."""
+    # The GA only needs to know whether a candidate keeps its margin: capping the query lets the
+    # broad phase skip every obstacle farther than 1 m beyond it (a GA result's clearance is capped too).
+    cap = sc.ga.clearance_margin + 1.0
+    low_bodies = ground_bodies(b.geometry)  # the bodies the arm moves up and down
+
+    def clearance_fn(Q):
+        return b.scene.clearances(b.geometry, Q, max_distance=cap)
+
+    def ground_fn(Q):
+        return ground_clearances(b.geometry, Q, low_bodies)
+
+    return RedundancyResolver(
+        b.robot,
+        sc.ga,
+        clearance=clearance_fn if sc.obstacles else None,
+        ground=ground_fn if sc.potential.ground_rho_0 > 0.0 and low_bodies.any() else None,
+    )
+
+
+def check_scenario(sc: Scenario) -> tuple[Built, RedundancyResult | None]:
+    """Every check :func:`run_scenario` makes before it simulates: :func:`~wmm.scenario.build`
+    and, when ``target.platform`` is not given, the GA's placement for the target
+    (``None`` when it is given). What ``wmm validate`` runs.
+
+    Raises:
+        ScenarioError: as :func:`run_scenario`.
+    """
+    b = build(sc)
+    if sc.target.platform is not None:
+        return b, None
+    return b, _target_placement(sc, b, _resolver(sc, b))
+
+
 def run_scenario(
     sc: Scenario,
     progress: ProgressFn | None = None,
@@ -103,23 +138,7 @@ def run_scenario(
     t_wall = time.perf_counter()
     b = build(sc)
     robot = b.robot
-    # The GA only needs to know whether a candidate keeps its margin: capping the query lets the
-    # broad phase skip every obstacle farther than 1 m beyond it (a GA result's clearance is capped too).
-    cap = sc.ga.clearance_margin + 1.0
-    low_bodies = ground_bodies(b.geometry)  # the bodies the arm moves up and down
-
-    def clearance_fn(Q):
-        return b.scene.clearances(b.geometry, Q, max_distance=cap)
-
-    def ground_fn(Q):
-        return ground_clearances(b.geometry, Q, low_bodies)
-
-    resolver = RedundancyResolver(
-        robot,
-        sc.ga,
-        clearance=clearance_fn if sc.obstacles else None,
-        ground=ground_fn if sc.potential.ground_rho_0 > 0.0 and low_bodies.any() else None,
-    )
+    resolver = _resolver(sc, b)
     target_ga = None
     if sc.target.platform is None:
         target_ga = _target_placement(sc, b, resolver)

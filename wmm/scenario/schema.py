@@ -36,6 +36,9 @@ __all__ = [
 
 #: Simulation defaults of a scenario (SimParams' own, but recording at 100 Hz).
 DEFAULT_SIMULATION = {"record_every": 10}
+#: [s] longest time between two recorded samples of a scenario run: the run's checks
+#: (clearance, ground, joint limits, start transient) are made on the samples.
+MAX_RECORD_PERIOD = 0.1
 OBSTACLE_TYPES = ("cylinder", "sphere", "box", "mesh")
 TOP_KEYS = (
     "name",
@@ -397,7 +400,11 @@ def parse_scenario(
             path=path_s,
         )
     top = ctx.mapping(data, "", TOP_KEYS, ("robot", "start", "target"))
-    name = ctx.string(top.get("name", Path(path_s).stem if path_s else "scenario"), "name")
+    if "name" in top:
+        name = ctx.string(top["name"], "name")
+    else:  # from the file name, made safe for a folder name ("my scenario" -> "my_scenario")
+        stem = Path(path_s).stem if path_s else "scenario"
+        name = re.sub(r"[^A-Za-z0-9._-]+", "_", stem).strip("._") or "scenario"
     if not _SAFE_NAME.fullmatch(name) or name in (".", ".."):
         raise ctx.error(
             "name",
@@ -454,6 +461,19 @@ def parse_scenario(
         )
     control, _ = _params(ctx, top.get("control"), "control", ControlParams)
     simulation, _ = _params(ctx, top.get("simulation"), "simulation", SimParams, DEFAULT_SIMULATION)
+    if simulation.duration < simulation.dt:
+        raise ctx.error(
+            "simulation.duration",
+            f"{simulation.duration:g} s is shorter than one step (simulation.dt = {simulation.dt:g} s)",
+        )
+    period = simulation.record_every / simulation.control_rate
+    if period > MAX_RECORD_PERIOD:
+        raise ctx.error(
+            "simulation.record_every",
+            f"{simulation.record_every} control updates at {simulation.control_rate:g} Hz is one "
+            f"sample every {period:g} s; at most {MAX_RECORD_PERIOD:g} s, because the run's checks "
+            "(collisions, ground, joint limits, the start transient) look at the samples",
+        )
     o = ctx.mapping(top.get("outputs"), "outputs", ("csv", "plots", "html"))
     outputs = OutputSpec(
         ctx.boolean(o.get("csv", True), "outputs.csv"),

@@ -174,6 +174,20 @@ class Simulator:
         tau = np.zeros(robot.nv)
         t0_wall = time.perf_counter()
         k = 0
+
+        def record(t, q, w, v, out, ref, terms) -> None:
+            twist = terms.platform_twist
+            residual = twist[0] * math.sin(q[2]) - twist[1] * math.cos(q[2]) + self._d * twist[2]
+            energy = 0.5 * float(v @ terms.M @ v) + pin.computePotentialEnergy(
+                self.model, data, kernel.full_q(q, w)
+            )
+            _, s_arm, _, _ = lapack.dgesdd(terms.J[:3, 2:], compute_uv=0)
+            arm_manip = float(np.prod(s_arm)) if len(s_arm) == 3 else 0.0
+            rec.add(t, q, w, v, out, ref, arm_manip, residual, energy)
+            if callback is not None:
+                callback(t, q, v, out)
+
+        ref = None
         try:
             while True:
                 t = k * dt
@@ -181,26 +195,20 @@ class Simulator:
                 v_dot0 = None
                 if k % spc == 0:
                     terms = kernel.task_terms(q, v, w)
-                    ref = reference(t, q, v, last)
+                    try:
+                        ref = reference(t, q, v, last)
+                    except StopSimulation:
+                        # The run ends here: the final state is always a sample (with the
+                        # last reference held), whatever record_every.
+                        if ref is not None:
+                            record(t, q, w, v, ctrl.compute(q, v, ref, w, t, terms), ref, terms)
+                        raise
                     out = ctrl.compute(q, v, ref, w, t, terms)
                     tau = out.tau
                     last = out
-                    if (k // spc) % p.record_every == 0:
-                        twist = terms.platform_twist
-                        residual = (
-                            twist[0] * math.sin(q[2])
-                            - twist[1] * math.cos(q[2])
-                            + self._d * twist[2]
-                        )
-                        energy = 0.5 * float(v @ terms.M @ v) + pin.computePotentialEnergy(
-                            self.model, data, kernel.full_q(q, w)
-                        )
-                        _, s_arm, _, _ = lapack.dgesdd(terms.J[:3, 2:], compute_uv=0)
-                        arm_manip = float(np.prod(s_arm)) if len(s_arm) == 3 else 0.0
-                        rec.add(t, q, w, v, out, ref, arm_manip, residual, energy)
-                        if callback is not None:
-                            callback(t, q, v, out)
                     err = float(np.linalg.norm(out.e))
+                    if (k // spc) % p.record_every == 0 or k >= n_steps or not err <= max_err:
+                        record(t, q, w, v, out, ref, terms)
                     if not err <= max_err:
                         raise _Diverged(
                             f"task error |X_d - X| = {err:.4g} m exceeded max_task_error = {max_err:g} m at t = {t:.4g} s"

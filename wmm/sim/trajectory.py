@@ -17,7 +17,9 @@ STATUSES = ("completed", "stopped", "diverged")
 
 @dataclass(frozen=True)
 class Trajectory:
-    """A closed-loop run. Arrays have one row per recorded sample (read-only).
+    """A closed-loop run. Arrays have one row per recorded sample (read-only); the
+    last row is always the final state (at the end of the run, at a stop, or at the
+    control update whose task error exceeded ``max_task_error``).
 
     Attributes:
         t: (N,) time [s].

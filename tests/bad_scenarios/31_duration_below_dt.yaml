@@ -1,0 +1,9 @@
+robot:
+  urdf: ../../urdf/wmm.urdf
+start:
+  platform: [0.0, 0.0]
+  arm: [0.0, 0.3, -1.2]
+target:
+  ee: [4.0, 1.0, 0.6]
+simulation:
+  duration: 0.0001
