@@ -84,7 +84,7 @@ BAD_CASES = {
     ),
     "33_max_task_error.yaml": (
         ":11: simulation.max_task_error:",
-        "0.01 m is less than the task error at the start, 0.5659 m",
+        "the task error at the start, 0.5659 m (the desired start minus the start), exceeds 0.01 m",
     ),
 }
 
@@ -549,3 +549,60 @@ def test_view_of_a_damaged_trajectory_names_the_line(tmp_path, capsys, damage, m
     assert main(["view", str(out)]) == EXIT_BAD_INPUT
     err = capsys.readouterr().err
     assert f"{csv_path}:" in err and message in err and "internal error" not in err
+
+
+def test_start_error_with_the_default_bound_points_at_the_desired_start(tmp_path, capsys):
+    path = tmp_path / "far.yaml"
+    path.write_text(
+        _FREE.format(urdf=REPO / "urdf" / "wmm.urdf").replace(
+            "target:", "desired_start:\n  ee: [2.5, 1.5, 0.7]\ntarget:"
+        )
+    )
+    assert main(["validate", str(path)]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "far.yaml:6: desired_start: the task error at the start" in err
+    assert "exceeds simulation.max_task_error = 2 m (the default)" in err
+
+
+def test_record_every_default_follows_the_control_rate(tmp_path, capsys):
+    """10 at 1 kHz (a sample every 10 ms); at 50 Hz the default is 1, not a refusal."""
+    from wmm.scenario import load_scenario
+
+    path = tmp_path / "slow.yaml"
+    path.write_text(
+        _FREE.format(urdf=REPO / "urdf" / "wmm.urdf").replace(
+            "  record_every: 7", "  control_rate: 50\n  dt: 0.002"
+        )
+    )
+    assert load_scenario(path).simulation.record_every == 1
+    assert load_scenario(REPO / "scenarios" / "imece2014.yaml").simulation.record_every == 10
+    path.write_text(path.read_text().replace("control_rate: 50", "control_rate: 5"))
+    path.write_text(path.read_text().replace("dt: 0.002", "dt: 0.01"))
+    assert main(["validate", str(path)]) == EXIT_BAD_INPUT
+    assert "simulation.control_rate: 5 Hz is below 10 Hz" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("delay", [0.8, 3.0], ids=["during-imports", "while-serving"])
+def test_ctrl_c_ends_a_live_replay(tmp_path, delay):
+    """'wmm view DIR --live' serves until Ctrl-C: exit 130, also when the signal lands in
+    the imports (where trimesh swallowed it and the replay served on)."""
+    import signal
+    import time
+
+    out = tmp_path / "r"
+    main(["run", str(_free_scenario(tmp_path)), "--out", str(out), "--quiet", "--duration", "0.3"])
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "wmm.cli", "view", str(out), "--live"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    try:
+        stdout, stderr = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        pytest.fail("the replay did not end on Ctrl-C")
+    assert proc.returncode == 130, (stdout, stderr)
+    assert "wmm: interrupted" in stderr and "Traceback" not in stderr

@@ -208,6 +208,70 @@ def test_callback_can_stop(paper_robot):
     assert tr.t[-1] == pytest.approx(0.1)
 
 
+def test_the_final_state_is_always_a_sample(paper_robot):
+    """At the end of the run, also between control updates (11 ms at 500 Hz), and off the
+    record grid (record_every = 3)."""
+    ref = ConstantReference(paper_robot.task_position(Q_PAPER) + np.array([0.05, 0, 0, 0, 0]))
+    for params in (
+        SimParams(duration=0.011, control_rate=500.0),
+        SimParams(duration=0.1, record_every=3),
+    ):
+        tr = Simulator(paper_robot, params=params).run(ref, Q_PAPER)
+        assert tr.status == "completed", tr.reason
+        assert tr.t[-1] == pytest.approx(params.duration, abs=1e-12)
+        assert np.all(np.diff(tr.t) > 0)
+        assert_close(tr.X[-1], paper_robot.task_position(tr.q[-1]), atol=1e-12)
+        assert_close(tr.e[-1], tr.X_d[-1] - tr.X[-1], atol=1e-12)
+
+
+def _jump(paper_robot, at: float):
+    X0 = paper_robot.task_position(Q_PAPER)
+
+    def ref(t, q, v, last):
+        X = X0 + (np.array([5.0, 0, 0, 0, 0]) if t >= at else 0.0)
+        return TaskReference(X, np.zeros(5), np.zeros(5))
+
+    return ref
+
+
+def test_a_callback_stop_does_not_hide_a_divergence(paper_robot):
+    """The step that diverges (at 55.5 ms, off the 10 ms record grid) is recorded, and the
+    callback sees it, but the run is still 'diverged'."""
+
+    def cb(t, q, v, out):
+        if t > 0.05:
+            raise StopSimulation("callback stop")
+
+    params = SimParams(duration=1.0, record_every=10)
+    tr = Simulator(paper_robot, params=params).run(_jump(paper_robot, 0.0555), Q_PAPER, callback=cb)
+    assert tr.status == "diverged" and "exceeded max_task_error" in tr.reason
+    assert tr.t[-1] == pytest.approx(0.056)
+
+
+def test_a_reference_stop_keeps_its_reason(paper_robot):
+    """The planner's stop ends the run with its reason; the callback, called on the final
+    sample, cannot replace it."""
+    X0 = paper_robot.task_position(Q_PAPER)
+
+    def ref(t, q, v, last):
+        if t >= 0.0305:
+            raise StopSimulation("goal reached")
+        return TaskReference(X0, np.zeros(5), np.zeros(5))
+
+    seen = []
+
+    def cb(t, q, v, out):
+        seen.append(t)
+        if t > 0.03:
+            raise StopSimulation("callback stop")
+
+    tr = Simulator(paper_robot, params=SimParams(duration=1.0, record_every=10)).run(
+        ref, Q_PAPER, callback=cb
+    )
+    assert tr.status == "stopped" and tr.reason == "goal reached"
+    assert tr.t[-1] == pytest.approx(0.031) and seen[-1] == pytest.approx(0.031)
+
+
 def test_zero_order_hold(paper_robot):
     """At a 100 Hz control rate the torque is constant over 10 integrator steps."""
     params = SimParams(duration=0.5, control_rate=100.0)

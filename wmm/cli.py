@@ -471,6 +471,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
     from .viz import LiveViewer
 
     robot, obstacles, markers, recording, _ = load_results(args.results)
+    _latch.check()  # a Ctrl-C in the imports of load_results may have been swallowed
     if args.html:
         path = write_results_html(args.results, args.html)
         print(f"animation: {path}")
@@ -480,11 +481,13 @@ def _cmd_view(args: argparse.Namespace) -> int:
         print(f"live view: {viewer.url} (Ctrl-C to stop)")
         period = 0.0 if len(recording.t) < 2 else float(recording.t[1] - recording.t[0])
         for q in recording.q:  # replay in real time
+            _latch.check()
             viewer.display(q)
             time.sleep(period)
         viewer.display(recording.q[-1], force=True)
         viewer.flush()
         while True:  # serve the last frame until Ctrl-C
+            _latch.check()
             time.sleep(1.0)
 
 

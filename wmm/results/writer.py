@@ -222,6 +222,8 @@ def read_trajectory_csv(path: str | Path) -> dict[str, np.ndarray]:
         try:
             for r in reader:
                 line = reader.line_num
+                if not r:  # a blank line (one at the end, say)
+                    continue
                 if len(r) != len(header):
                     raise WmmError(
                         f"{path}:{line}: {len(r)} cells, the header has {len(header)} "

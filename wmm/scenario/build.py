@@ -174,11 +174,18 @@ def build(sc: Scenario) -> Built:
         if obstacle.distance_to_point(target) <= 0.0:
             raise sc.error("target.ee", f"{target.tolist()} is inside obstacles[{k}]")
     e0 = float(np.linalg.norm(X_start - X0))
-    if e0 > sc.simulation.max_task_error:
+    limit = sc.simulation.max_task_error
+    if e0 > limit:
+        if "simulation.max_task_error" in sc.lines:
+            key, value = "simulation.max_task_error", f"{limit:g} m"
+        else:  # the default: point at what the user wrote
+            key = "desired_start" if "desired_start" in sc.lines else "start"
+            value = f"simulation.max_task_error = {limit:g} m (the default)"
         raise sc.error(
-            "simulation.max_task_error",
-            f"{sc.simulation.max_task_error:g} m is less than the task error at the start, "
-            f"{e0:.4g} m (the desired start minus the start): the run would stop at t = 0",
+            key,
+            f"the task error at the start, {e0:.4g} m (the desired start minus the start), "
+            f"exceeds {value}: the run would stop at t = 0; bring the desired start closer "
+            "or raise simulation.max_task_error",
         )
     if sc.target.platform is not None:
         p = np.array(sc.target.platform)

@@ -9,6 +9,7 @@ dotted key, the line where the YAML parser knows it, and the problem.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from dataclasses import dataclass, field, fields
@@ -39,6 +40,9 @@ DEFAULT_SIMULATION = {"record_every": 10}
 #: [s] longest time between two recorded samples of a scenario run: the run's checks
 #: (clearance, ground, joint limits, start transient) are made on the samples.
 MAX_RECORD_PERIOD = 0.1
+#: [s] the scenario default of the time between two samples (``record_every`` is
+#: derived from it and the control rate when a scenario does not set it).
+DEFAULT_RECORD_PERIOD = 0.01
 OBSTACLE_TYPES = ("cylinder", "sphere", "box", "mesh")
 TOP_KEYS = (
     "name",
@@ -466,13 +470,28 @@ def parse_scenario(
             "simulation.duration",
             f"{simulation.duration:g} s is shorter than one step (simulation.dt = {simulation.dt:g} s)",
         )
+    if simulation.control_rate * MAX_RECORD_PERIOD < 1.0:
+        raise ctx.error(
+            "simulation.control_rate",
+            f"{simulation.control_rate:g} Hz is below {1.0 / MAX_RECORD_PERIOD:g} Hz: a scenario run "
+            f"records at control updates, at least one every {MAX_RECORD_PERIOD:g} s, because its "
+            "checks (collisions, ground, joint limits, the start transient) look at the samples",
+        )
+    raw = top.get("simulation")
+    written = isinstance(raw, dict) and "record_every" in raw
+    if not written:  # the scenario default: a sample every 10 ms (10 at 1 kHz)
+        simulation = dataclasses.replace(
+            simulation, record_every=max(1, round(DEFAULT_RECORD_PERIOD * simulation.control_rate))
+        )
     period = simulation.record_every / simulation.control_rate
     if period > MAX_RECORD_PERIOD:
+        best = math.floor(MAX_RECORD_PERIOD * simulation.control_rate + 1e-9)
         raise ctx.error(
-            "simulation.record_every",
-            f"{simulation.record_every} control updates at {simulation.control_rate:g} Hz is one "
-            f"sample every {period:g} s; at most {MAX_RECORD_PERIOD:g} s, because the run's checks "
-            "(collisions, ground, joint limits, the start transient) look at the samples",
+            "simulation.record_every" if written else "simulation.control_rate",
+            f"record_every = {simulation.record_every}{'' if written else ' (the scenario default)'}"
+            f" at {simulation.control_rate:g} Hz is one sample every {period:g} s; at most "
+            f"{MAX_RECORD_PERIOD:g} s, because the run's checks (collisions, ground, joint limits, "
+            f"the start transient) look at the samples: set simulation.record_every <= {best}",
         )
     o = ctx.mapping(top.get("outputs"), "outputs", ("csv", "plots", "html"))
     outputs = OutputSpec(

@@ -21,6 +21,7 @@ raises for those: the :class:`~wmm.sim.trajectory.Trajectory` says why.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import time
@@ -175,7 +176,7 @@ class Simulator:
         t0_wall = time.perf_counter()
         k = 0
 
-        def record(t, q, w, v, out, ref, terms) -> None:
+        def record(t, q, w, v, out, ref, terms, final: bool = False) -> None:
             twist = terms.platform_twist
             residual = twist[0] * math.sin(q[2]) - twist[1] * math.cos(q[2]) + self._d * twist[2]
             energy = 0.5 * float(v @ terms.M @ v) + pin.computePotentialEnergy(
@@ -185,7 +186,13 @@ class Simulator:
             arm_manip = float(np.prod(s_arm)) if len(s_arm) == 3 else 0.0
             rec.add(t, q, w, v, out, ref, arm_manip, residual, energy)
             if callback is not None:
-                callback(t, q, v, out)
+                if not final:
+                    callback(t, q, v, out)
+                    return
+                # The run is ending for its own reason (a stop, a divergence, the end):
+                # the callback sees the final sample but cannot change why it ends.
+                with contextlib.suppress(StopSimulation):
+                    callback(t, q, v, out)
 
         ref = None
         try:
@@ -201,15 +208,19 @@ class Simulator:
                         # The run ends here: the final state is always a sample (with the
                         # last reference held), whatever record_every.
                         if ref is not None:
-                            record(t, q, w, v, ctrl.compute(q, v, ref, w, t, terms), ref, terms)
+                            out = ctrl.compute(q, v, ref, w, t, terms)
+                            record(t, q, w, v, out, ref, terms, final=True)
                         raise
                     out = ctrl.compute(q, v, ref, w, t, terms)
                     tau = out.tau
                     last = out
                     err = float(np.linalg.norm(out.e))
-                    if (k // spc) % p.record_every == 0 or k >= n_steps or not err <= max_err:
+                    diverging = not err <= max_err
+                    if diverging or k >= n_steps:
+                        record(t, q, w, v, out, ref, terms, final=True)
+                    elif (k // spc) % p.record_every == 0:
                         record(t, q, w, v, out, ref, terms)
-                    if not err <= max_err:
+                    if diverging:
                         raise _Diverged(
                             f"task error |X_d - X| = {err:.4g} m exceeded max_task_error = {max_err:g} m at t = {t:.4g} s"
                         )
@@ -217,6 +228,11 @@ class Simulator:
                         break
                     v_dot0 = kernel.solve_reduced(terms.M, terms.h, kernel.input_torque(tau))
                 elif k >= n_steps:
+                    # The run ends between control updates (duration not a whole number of
+                    # control periods): the final state, with the reference held, is a sample.
+                    terms = kernel.task_terms(q, v, w)
+                    out = ctrl.compute(q, v, ref, w, t, terms)
+                    record(t, q, w, v, out, ref, terms, final=True)
                     break
                 y = self.step(y, tau, v_dot0)
                 k += 1
