@@ -19,7 +19,9 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 
 from . import __version__
@@ -65,9 +67,6 @@ class _InterruptLatch:
             raise KeyboardInterrupt
 
     def install(self) -> None:
-        import signal
-        import threading
-
         self.interrupted = False
         if threading.current_thread() is threading.main_thread() and (
             signal.getsignal(signal.SIGINT) is signal.default_int_handler
@@ -75,9 +74,6 @@ class _InterruptLatch:
             signal.signal(signal.SIGINT, self)
 
     def uninstall(self) -> None:
-        import signal
-        import threading
-
         if (
             threading.current_thread() is threading.main_thread()
             and signal.getsignal(signal.SIGINT) is self
@@ -332,8 +328,6 @@ def _finite_positive(text: str) -> float:
 
 def _needs(args: argparse.Namespace, flag: str) -> None:
     """--wait and --open only mean something with --view (run) or --live (view)."""
-    from .errors import WmmError
-
     given = [name for name, on in (("--wait", args.wait), ("--open", args.open_browser)) if on]
     if given and not getattr(args, flag):
         raise WmmError(f"{' and '.join(given)} {'needs' if len(given) == 1 else 'need'} --{flag}")
@@ -372,8 +366,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
     _needs(args, "view")
     sc = load_scenario(args.scenario)
     if args.duration is not None and args.duration < sc.simulation.dt:
-        from .errors import WmmError
-
         raise WmmError(
             f"--duration {args.duration:g} s is shorter than one step "
             f"(simulation.dt = {sc.simulation.dt:g} s of {args.scenario})"

@@ -23,7 +23,6 @@ from ..resources import ERD_SCHEME, resolve_robot_path
 from .loader import load_yaml
 
 __all__ = [
-    "DEFAULT_SIMULATION",
     "OBSTACLE_TYPES",
     "DesiredStartSpec",
     "OutputSpec",
@@ -35,13 +34,12 @@ __all__ = [
     "parse_scenario",
 ]
 
-#: Simulation defaults of a scenario (SimParams' own, but recording at 100 Hz).
-DEFAULT_SIMULATION = {"record_every": 10}
 #: [s] longest time between two recorded samples of a scenario run: the run's checks
 #: (clearance, ground, joint limits, start transient) are made on the samples.
 MAX_RECORD_PERIOD = 0.1
-#: [s] the scenario default of the time between two samples (``record_every`` is
-#: derived from it and the control rate when a scenario does not set it).
+#: [s] the scenario default of the time between two samples (SimParams records every
+#: control update; a scenario that does not set ``record_every`` gets it from this and the
+#: control rate: 10 at 1 kHz).
 DEFAULT_RECORD_PERIOD = 0.01
 OBSTACLE_TYPES = ("cylinder", "sphere", "box", "mesh")
 TOP_KEYS = (
@@ -272,13 +270,11 @@ _SAFE_NAME = re.compile(r"[A-Za-z0-9._-]+")
 _EXPONENT_NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
 
 
-def _params(
-    ctx: _Ctx, value: Any, key: str, cls, defaults: dict | None = None, extra: tuple[str, ...] = ()
-):
+def _params(ctx: _Ctx, value: Any, key: str, cls, extra: tuple[str, ...] = ()):
     """A parameter dataclass from a mapping, type-checked field by field."""
     names = tuple(f.name for f in fields(cls))
     data = ctx.mapping(value, key, names + extra)
-    kwargs = dict(defaults or {})
+    kwargs = {}
     for f in fields(cls):
         if f.name not in data:
             continue
@@ -464,7 +460,7 @@ def parse_scenario(
             "target.platform", "is required when the GA is disabled (ga.enabled: false)"
         )
     control, _ = _params(ctx, top.get("control"), "control", ControlParams)
-    simulation, _ = _params(ctx, top.get("simulation"), "simulation", SimParams, DEFAULT_SIMULATION)
+    simulation, raw = _params(ctx, top.get("simulation"), "simulation", SimParams)
     if simulation.duration < simulation.dt:
         raise ctx.error(
             "simulation.duration",
@@ -477,9 +473,7 @@ def parse_scenario(
             f"records at control updates, at least one every {MAX_RECORD_PERIOD:g} s, because its "
             "checks (collisions, ground, joint limits, the start transient) look at the samples",
         )
-    raw = top.get("simulation")
-    written = isinstance(raw, dict) and "record_every" in raw
-    if not written:  # the scenario default: a sample every 10 ms (10 at 1 kHz)
+    if "record_every" not in raw:  # the default keeps its period; within the bound below
         simulation = dataclasses.replace(
             simulation, record_every=max(1, round(DEFAULT_RECORD_PERIOD * simulation.control_rate))
         )
@@ -487,9 +481,9 @@ def parse_scenario(
     if period > MAX_RECORD_PERIOD:
         best = math.floor(MAX_RECORD_PERIOD * simulation.control_rate + 1e-9)
         raise ctx.error(
-            "simulation.record_every" if written else "simulation.control_rate",
-            f"record_every = {simulation.record_every}{'' if written else ' (the scenario default)'}"
-            f" at {simulation.control_rate:g} Hz is one sample every {period:g} s; at most "
+            "simulation.record_every",
+            f"record_every = {simulation.record_every} at {simulation.control_rate:g} Hz is one "
+            f"sample every {period:g} s; at most "
             f"{MAX_RECORD_PERIOD:g} s, because the run's checks (collisions, ground, joint limits, "
             f"the start transient) look at the samples: set simulation.record_every <= {best}",
         )

@@ -186,13 +186,14 @@ class Simulator:
             arm_manip = float(np.prod(s_arm)) if len(s_arm) == 3 else 0.0
             rec.add(t, q, w, v, out, ref, arm_manip, residual, energy)
             if callback is not None:
-                if not final:
+                # A final sample ends the run for its own reason (a stop, a divergence, the
+                # end): the callback sees it but cannot change why the run ends.
+                with contextlib.suppress(StopSimulation) if final else contextlib.nullcontext():
                     callback(t, q, v, out)
-                    return
-                # The run is ending for its own reason (a stop, a divergence, the end):
-                # the callback sees the final sample but cannot change why it ends.
-                with contextlib.suppress(StopSimulation):
-                    callback(t, q, v, out)
+
+        def record_final(t, q, w, v, terms) -> None:
+            """The state at the run's end, between references: the last one held."""
+            record(t, q, w, v, ctrl.compute(q, v, ref, w, t, terms), ref, terms, final=True)
 
         ref = None
         try:
@@ -208,8 +209,7 @@ class Simulator:
                         # The run ends here: the final state is always a sample (with the
                         # last reference held), whatever record_every.
                         if ref is not None:
-                            out = ctrl.compute(q, v, ref, w, t, terms)
-                            record(t, q, w, v, out, ref, terms, final=True)
+                            record_final(t, q, w, v, terms)
                         raise
                     out = ctrl.compute(q, v, ref, w, t, terms)
                     tau = out.tau
@@ -230,9 +230,7 @@ class Simulator:
                 elif k >= n_steps:
                     # The run ends between control updates (duration not a whole number of
                     # control periods): the final state, with the reference held, is a sample.
-                    terms = kernel.task_terms(q, v, w)
-                    out = ctrl.compute(q, v, ref, w, t, terms)
-                    record(t, q, w, v, out, ref, terms, final=True)
+                    record_final(t, q, w, v, kernel.task_terms(q, v, w))
                     break
                 y = self.step(y, tau, v_dot0)
                 k += 1
