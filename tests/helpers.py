@@ -70,8 +70,13 @@ def fd_derivative(f, x0: float = 0.0, h: float = 1e-4, order: int = 4):
 #: with one line on stderr once Python's own start-up is over and wmm's Ctrl-C handler is
 #: in place: a signal sent after it lands in wmm's start-up, not in the interpreter's
 #: (where Python, not wmm, decides: "Fatal Python error: init_import_site").
+#: SIGINT first gets Python's own handler, as in a program started from a terminal: a
+#: suite started in the background (``pytest &``, ``nohup``) inherits SIGINT *ignored*, and
+#: a program that starts with it ignored rightly never sees a Ctrl-C (the Ctrl-C tests
+#: failed so, with the processes running on to the end, in such a run).
 _BOOT = (
-    "import sys; from wmm.interrupt import latch; latch.install(armed=False); "
+    "import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+    "from wmm.interrupt import latch; latch.install(armed=False); "
     "sys.stderr.write('wmm-ready\\n'); sys.stderr.flush(); sys.argv[0] = 'wmm'; "
     "from wmm.__main__ import run; run()"
 )
