@@ -356,6 +356,20 @@ class PlannerParams:
             at most L^2 / 8R = 0.25 m, inside the route's preferred clearance.
         stray_distance: [m] the route is planned again from where the planner's
             platform point is when it is farther than this from the route.
+        passage_slack: [m] with ``guide: route``, the influence distance in a narrow
+            passage is the route's clearance there less this (at least the route's
+            required clearance): the robot may leave the route's line by this much, its
+            heading may lag the route's, before an obstacle repels it. 0.1: at the route's
+            clearance itself the Ge & Cui repulsion rose from 0 to 30 J/m within 2 cm, and a
+            platform turned 23 degrees from a door's normal, 0.36 m before it, was held
+            there (generated scene 145 of seed 20261216, docs/benchmark.md).
+        passage_margin: [m] with ``guide: route``, how far inside the route's free
+            width the end-effector's subgoal is kept in a narrow passage: its lateral
+            offset from the route is at most ``c + w/2 - rho_0 - passage_margin``
+            (``c`` the route's clearance there, ``w`` the platform's width, ``rho_0``
+            the influence distance used there; docs/planning.md, "Passages"). 0.1: the
+            arm's thickest body near the end-effector (the 0.04 m ball) and 6 cm more,
+            so that the arm in line with a door is outside the door's influence zone.
         replans: [-] how many times the route is planned again, avoiding the
             place, when the robot stalls on it before the stall ends the run.
         joint_guard: with ``guide: route``, robots without redundancy (the
@@ -385,8 +399,9 @@ class PlannerParams:
             redundancy), one more damper on the planned motion: the arm's
             manipulability predicted at the planner's point may fall at most at
             ``singular_rate`` at ``singular_zone``, falling linearly to 0 at
-            ``singular_stop`` (wmm.planning.limits). Off by default (its measurements
-            are docs/benchmark.md's; it is not in the benchmark's defaults).
+            ``singular_stop`` (wmm.planning.limits). On by default since the full seed's
+            benchmark (docs/benchmark.md): without it the paper's robot, which has no
+            null space, let its arm go singular between GA placements.
         singular_zone: [-] where the singularity damper starts to act: the GA's
             trigger (``ga_trigger``, 0.05), so the GA is asked for a new placement
             where the damper acts.
@@ -417,13 +432,15 @@ class PlannerParams:
     guide: choice("route", "none") = "route"
     lookahead: real(gt=0.0, le=100.0, unit="m") = 2.0
     stray_distance: real(gt=0.0, le=100.0, unit="m") = 1.5
+    passage_slack: real(ge=0.0, le=10.0, unit="m") = 0.1
+    passage_margin: real(ge=0.0, le=10.0, unit="m") = 0.1
     replans: integer(ge=0, le=100) = 3
     joint_guard: Flag = True
     limit_zone: real(gt=0.0, le=10.0, unit="rad or m") = 0.05
     limit_stop: real(ge=0.0, le=10.0, unit="rad or m") = 0.01
     limit_rate: real(gt=0.0, le=100.0, unit="rad/s or m/s") = 0.5
     limit_horizon: Time = 1.0
-    singularity_guard: Flag = False
+    singularity_guard: Flag = True
     singular_zone: Measure = 0.05
     singular_stop: Measure = 0.03
     singular_rate: real(gt=0.0, le=100.0, unit="1/s") = 0.05

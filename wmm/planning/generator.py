@@ -304,6 +304,7 @@ class PathGenerator:
         self.replan = replan
         self._s = 0.0
         self._delta_local: np.ndarray | None = None
+        self._lateral_max = math.inf  # [m] the passage's bound on the offset's lateral part
         self.route_events: list[tuple[float, str, float]] = []  # (t, why, new route length)
         self._stall_replans = 0
         self._last_stray = -math.inf
@@ -417,9 +418,10 @@ class PathGenerator:
         platform point's projection; the end-effector's is that point less the GA's offset
         turned with the route's tangent there (so the arm keeps its posture relative to a
         platform that follows the route), at the target's height. The influence distance
-        is the route's smallest clearance from 1 m behind to 1 m beyond the subgoal (at
-        least the route's required clearance, at most rho_0): on the route no obstacle
-        repels, off it the nearer obstacle does.
+        is the route's smallest clearance from 1 m behind to 1 m beyond the subgoal, less
+        ``passage_slack`` (at least the route's required clearance, at most rho_0): on the
+        route, and within the slack of it, no obstacle repels; farther off it the nearer
+        obstacle does.
         """
         route, p = self.route, self.params
         here = route.project(Z_p[3:], self._s - 1.0, self._s + 3.0)
@@ -431,17 +433,36 @@ class PathGenerator:
         self._s = here.s
         lo, hi = np.searchsorted(route.s, [here.s - 1.0, here.s + p.lookahead + 1.0])
         window = route.clearance[max(lo - 1, 0) : max(hi + 1, lo + 1)]
-        rho_0 = float(np.clip(window.min(), route.required, self.field.params.rho_0))
+        c = float(window.min())
+        rho_0 = float(np.clip(c - p.passage_slack, route.required, self.field.params.rho_0))
+        # Passages: the arm beside the platform must fit where the platform fits.
+        self._lateral_max = max(c + 0.5 * route.width - rho_0 - p.passage_margin, 0.0)
         if self._final():
             return self.goal, rho_0
         ahead = route.at(here.s + p.lookahead)
         delta = (
-            self._from_route_frame(self._delta_local, ahead.s)
+            self._from_route_frame(self._offset_local(), ahead.s)
             if self._delta_local is not None
             else self._goal_offset
         )
         sub = np.concatenate([ahead.point - delta, [self.goal[2]], ahead.point])
         return sub, rho_0
+
+    def _offset_local(self) -> np.ndarray:
+        """(2,) the GA's offset in the route's frame ``[along, lateral]``, its lateral part
+        at most the passage's bound (``_lateral_max``, set by :meth:`_follow`).
+
+        Where the bound binds, the offset is turned about the platform point to the
+        bound, its length (so the arm's reach, and its posture but for joint 1) kept: the
+        end-effector comes in line with the platform, ahead of it or behind it as it
+        was (ahead if it was abreast), and swings back out once the passage widens.
+        """
+        d = self._delta_local
+        if abs(d[1]) <= self._lateral_max:
+            return d
+        lat = math.copysign(self._lateral_max, d[1])
+        along = math.sqrt(max(float(d @ d) - lat * lat, 0.0))
+        return np.array([math.copysign(along, d[0]) if d[0] != 0.0 else -along, lat])
 
     def _replan(self, t: float, Z_p: np.ndarray, why: str, avoid) -> bool:
         """Plan the route again from the planner's platform point; False if there is none."""
@@ -504,7 +525,7 @@ class PathGenerator:
         if float(np.linalg.norm(X[:3] - self.goal[:3])) < self.field.params.D:
             return self._goal_offset
         if self.route is not None and self._delta_local is not None and not self._final():
-            return self._from_route_frame(self._delta_local, self._s)
+            return self._from_route_frame(self._offset_local(), self._s)
         return self.ga_offset
 
     # --------------------------------------------------------------- update
