@@ -16,6 +16,17 @@ import numpy as np
 import pytest
 from helpers import spawn_wmm
 
+@pytest.fixture(autouse=True)
+def _sigint_as_from_a_terminal():
+    """Python's own SIGINT handler for the test, as in a program started from a terminal:
+    a suite started in the background (``pytest &``, ``nohup``) inherits SIGINT ignored,
+    and wmm rightly leaves an ignored SIGINT alone (so the in-process tests failed in such a
+    run). The disposition the suite had is given back after."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 #: [s] after wmm is ready: from the first import to well into the simulation.
 DELAYS = (0.0, 0.02, 0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2, 3.0, 4.5)
 
