@@ -42,3 +42,24 @@ def any_robot(request, paper_robot, tiago) -> wmm.Robot:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20141114)
+
+
+def pytest_collection_finish(session) -> None:
+    """Start the shipped scenarios' runs in the background (tests/shipped.py) when a test
+    that needs them was collected, so that they run beside the rest of the suite."""
+    if session.config.option.collectonly:
+        return
+    if any(
+        "runs" in getattr(item, "fixturenames", ())
+        and item.module.__name__.endswith("test_scenarios")
+        for item in session.items
+    ):
+        from shipped import RUNS
+
+        RUNS.start_in_background()
+
+
+def pytest_sessionfinish(session, exitstatus) -> None:
+    """Kill the shipped runs that still go (an interrupted or failed session) and remove them."""
+    if "shipped" in sys.modules:
+        sys.modules["shipped"].RUNS.close()

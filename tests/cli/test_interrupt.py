@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from helpers import spawn_wmm
 
+
 @pytest.fixture(autouse=True)
 def _sigint_as_from_a_terminal():
     """Python's own SIGINT handler for the test, as in a program started from a terminal:

@@ -62,7 +62,9 @@ def test_the_subgoal_keeps_the_ga_offset_in_open_space(door_planner):
     delta = planner._from_route_frame(planner._delta_local, route.at(planner.params.lookahead).s)
     # Exactly the route's point less the offset (nothing is bounded in open space).
     assert np.array_equal(sub[:2], sub[3:] - delta)
-    assert np.array_equal(planner.temporary_offset(Z_p), planner._from_route_frame(planner._delta_local, planner._s))
+    assert np.array_equal(
+        planner.temporary_offset(Z_p), planner._from_route_frame(planner._delta_local, planner._s)
+    )
 
 
 def test_in_the_door_the_end_effector_subgoal_fits_where_the_platform_fits(door_planner):

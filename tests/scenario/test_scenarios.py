@@ -6,22 +6,20 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
-import os
 import re
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pytest
 from helpers import REPO, TESTS, free_scenario_text
+from shipped import RUNS, SCENARIOS
 
 from wmm.cli import EXIT_BAD_INPUT, EXIT_OK, main
 from wmm.results import PLOT_FILES
 
 BAD = TESTS / "bad_scenarios"
-SCENARIOS = sorted((REPO / "scenarios").glob("*.yaml"))
 
 #: file -> (key as printed, words of the message)
 BAD_CASES = {
@@ -182,48 +180,13 @@ def test_shipped_scenarios_validate(path, capsys):
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
-    """Each shipped scenario, run once through the command line (``python -m wmm run``, as
-    many at once as the machine has cores); the paper's with
+def runs():
+    """Each shipped scenario, run once through the command line (``python -m wmm run``), in
+    the background since the suite's collection (tests/shipped.py); the paper's with
     ``simulation: {integrator: reference}`` (the digest test checks it against the stored
     results, which are that integrator's; the accuracy guard, ``-m slow``, runs it with the
     default integrator too), the others with the default integrator."""
-    jobs = {}
-    for path in SCENARIOS:
-        d = tmp_path_factory.mktemp(path.stem) / "results"
-        if path.stem == "imece2014":
-            path = _with_reference_integrator(path, d.parent / "imece2014.yaml")
-        jobs[path.stem] = (
-            [sys.executable, "-m", "wmm", "run", str(path), "--out", str(d), "--quiet"],
-            d,
-        )
-
-    def run(stem: str) -> tuple[int, Path]:
-        argv, d = jobs[stem]
-        done = subprocess.run(argv, capture_output=True, text=True, timeout=3600)
-        if done.returncode != 0:  # shown with the failing test's output
-            sys.stderr.write(f"wmm run {stem}: exit {done.returncode}\n{done.stderr}")
-        return done.returncode, d
-
-    # The runs are independent processes: one per core, so the suite's wall time on a
-    # 2-core machine has the longest two, not all four (the GA's clock is out of reach in
-    # the paper's run, whose digests are compared; the others' checks are outcomes).
-    with ThreadPoolExecutor(max_workers=max(1, min(len(jobs), os.cpu_count() or 1))) as pool:
-        order = sorted(jobs, key=lambda stem: stem != "imece2014")  # the longest first
-        return dict(zip(order, pool.map(run, order), strict=True))
-
-
-def _with_reference_integrator(path: Path, copy: Path) -> Path:
-    """A copy of the scenario file ``path`` at ``copy`` with ``simulation: {integrator:
-    reference}``, the GA's wall-clock budget out of reach and its URDF path made absolute."""
-    import yaml
-
-    data = yaml.safe_load(path.read_text())
-    data["robot"]["urdf"] = str((path.parent / data["robot"]["urdf"]).resolve())
-    data.setdefault("simulation", {})["integrator"] = "reference"
-    data.setdefault("ga", {})["time_budget"] = 3600.0  # see _without_the_ga_clock
-    copy.write_text(yaml.safe_dump(data, sort_keys=False))
-    return copy
+    return RUNS.results()
 
 
 def _skip_without_the_plant(path: Path) -> None:
