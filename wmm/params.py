@@ -357,12 +357,14 @@ class PlannerParams:
         stray_distance: [m] the route is planned again from where the planner's
             platform point is when it is farther than this from the route.
         passage_slack: [m] with ``guide: route``, the influence distance in a narrow
-            passage is the route's clearance there less this (at least the route's
-            required clearance): the robot may leave the route's line by this much, its
-            heading may lag the route's, before an obstacle repels it. 0.1: at the route's
-            clearance itself the Ge & Cui repulsion rose from 0 to 30 J/m within 2 cm, and a
-            platform turned 23 degrees from a door's normal, 0.36 m before it, was held
-            there (generated scene 145 of seed 20261216, docs/benchmark.md).
+            passage is the route's clearance there less this, and less at most half the
+            clearance above the route's required clearance: the robot may leave the route's
+            line by this much, its heading may lag the route's, before an obstacle repels
+            it. 0.1: at the route's clearance itself the Ge & Cui repulsion rose from 0 to
+            30 J/m within 2 cm, and a platform turned 23 degrees from a door's normal, 0.36 m
+            before it, was held there (generated scene 145 of seed 20261216); the half: at a
+            door 0.163 m of clearance wide the full 0.1 m left a zone 1.3 cm deep, and the
+            platform was held in it by 790 J/m (scene 109, docs/benchmark.md).
         passage_margin: [m] with ``guide: route``, how far inside the route's free
             width the end-effector's subgoal is kept in a narrow passage: its lateral
             offset from the route is at most ``c + w/2 - rho_0 - passage_margin``

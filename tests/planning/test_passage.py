@@ -108,3 +108,25 @@ def test_the_bound_turns_the_offset_the_short_way_and_keeps_its_side(door_planne
         assert planner._offset_local() is planner._delta_local
     finally:
         planner._delta_local, planner._lateral_max = saved
+
+
+def test_at_the_narrowest_door_the_slack_keeps_half_the_free_margin(door_planner):
+    """A fixed 0.1 m of slack at a door whose route clearance is less than 0.1 m above the
+    required left an influence zone a few centimetres deep, and a platform that drifted
+    into it was held by a repulsion of ~800 J/m (generated scene 109 of seed 20261216):
+    the slack is at most half the clearance above the required."""
+    planner, route, _ = door_planner
+    slack, c_min = planner.params.passage_slack, float(route.clearance.min())
+    assert 0.0 < c_min - route.required < 2.0 * slack  # a door where the full slack would act
+    seen = []
+    for s in np.arange(0.0, route.length - planner.params.lookahead, 0.1):
+        p = route.at(s).point
+        planner._s = max(s - 0.5, 0.0)
+        seen.append(planner._follow(0.0, np.concatenate([[p[0], p[1] + 0.8, 0.8], p]))[1])
+    narrowest = min(seen)
+    # Half the margin between the required clearance and the door's clearance on each side.
+    assert narrowest - route.required == pytest.approx(0.5 * (c_min - route.required), abs=1e-12)
+    assert narrowest > c_min - slack  # deeper than the full slack would leave
+    # Where the route is wide the slack is the full passage_slack (or rho_0 is the field's).
+    wide = [r for r in seen if r > c_min + slack]
+    assert wide and all(r <= PotentialParams().rho_0 for r in wide)

@@ -418,10 +418,9 @@ class PathGenerator:
         platform point's projection; the end-effector's is that point less the GA's offset
         turned with the route's tangent there (so the arm keeps its posture relative to a
         platform that follows the route), at the target's height. The influence distance
-        is the route's smallest clearance from 1 m behind to 1 m beyond the subgoal, less
-        ``passage_slack`` (at least the route's required clearance, at most rho_0): on the
-        route, and within the slack of it, no obstacle repels; farther off it the nearer
-        obstacle does.
+        is the route's smallest clearance ``c`` from 1 m behind to 1 m beyond the subgoal,
+        less ``min(passage_slack, (c - required) / 2)`` (at most rho_0): on the route, and
+        within the slack of it, no obstacle repels; farther off it the nearer obstacle does.
         """
         route, p = self.route, self.params
         here = route.project(Z_p[3:], self._s - 1.0, self._s + 3.0)
@@ -434,7 +433,10 @@ class PathGenerator:
         lo, hi = np.searchsorted(route.s, [here.s - 1.0, here.s + p.lookahead + 1.0])
         window = route.clearance[max(lo - 1, 0) : max(hi + 1, lo + 1)]
         c = float(window.min())
-        rho_0 = float(np.clip(c - p.passage_slack, route.required, self.field.params.rho_0))
+        # The slack is at most half the clearance above the required: at the narrowest doors a
+        # full slack left an influence zone a few centimetres deep (docs/planning.md).
+        slack = min(p.passage_slack, 0.5 * max(c - route.required, 0.0))
+        rho_0 = float(np.clip(c - slack, route.required, self.field.params.rho_0))
         # Passages: the arm beside the platform must fit where the platform fits.
         self._lateral_max = max(c + 0.5 * route.width - rho_0 - p.passage_margin, 0.0)
         if self._final():
