@@ -82,6 +82,12 @@ class ReferenceSource(Protocol):
     ``last`` is the controller's previous output (``None`` at the start): a
     planner uses its errors for motion feedback. Raising
     :class:`~wmm.signals.StopSimulation` ends the run.
+
+    Optional, for speed (the planner, :class:`~wmm.planning.PathGenerator`, has both): a
+    ``state_free_until() -> float`` [s] before which a call would read neither ``q``, ``v``
+    nor ``last``, and ``advance(times)`` that moves the source through those times exactly
+    as calls would; the adaptive integrator then skips the dense output at the control
+    ticks that are neither recorded nor the last of a step.
     """
 
     def __call__(

@@ -381,3 +381,31 @@ def test_temporary_offset_is_the_ga_one_then_the_goal_one(paper_robot):
     assert_close(
         planner.temporary_offset(near), goal[3:] - goal[:2], atol=1e-12, what="goal offset"
     )
+
+
+def test_advance_moves_the_filter_as_calls_at_those_times_do(paper_robot):
+    """Driven at 1 kHz, a planner whose ticks between updates go through ``advance`` gives, at
+    every tick it is called, the same reference to the last bit as one called at every tick;
+    a tick with an update due is refused."""
+    q = np.array([0.0, 0.0, 0.3, 0.0, 0.3, -1.2])
+    X0 = paper_robot.task_position(q)
+    goal = X0 + np.array([3.0, 1.0, 0.1, 3.0, 1.0])
+    every, lazy = (_free_planner(paper_robot, None, goal, X0, 0.3) for _ in range(2))
+    ticks = [k * 1e-3 for k in range(2001)]
+    pending, checked = [], 0
+    for t in ticks:
+        ref = every(t, q)
+        if t < lazy.state_free_until():
+            pending.append(t)
+            continue
+        lazy.advance(pending)
+        pending = []
+        other = lazy(t, q)
+        for a, b in zip(ref, other, strict=True):
+            assert np.array_equal(a, b), t
+        checked += 1
+    assert checked == 201  # the updates at 100 Hz: 1,800 ticks went through advance
+    assert every._state.phi_d == lazy._state.phi_d
+    with pytest.raises(PlanningError, match="needs a planning update"):
+        lazy.advance([ticks[-1] + 0.011])
+    lazy.advance([])  # nothing to do

@@ -155,3 +155,60 @@ def test_adaptive_runs_end_where_the_reference_ones_do(paper_robot, duration):
     assert np.array_equal(runs[0].t, runs[1].t)
     assert runs[0].steps == runs[1].steps and runs[0].status == runs[1].status == "completed"
     assert np.abs(runs[0].e - runs[1].e).max() < 1e-4
+
+
+class _CallsOnly:
+    """The planner behind ``__call__`` alone (no ``advance``): every tick gets the state."""
+
+    def __init__(self, planner):
+        self.planner, self.calls = planner, 0
+
+    def __call__(self, t, q, v=None, last=None):
+        self.calls += 1
+        return self.planner(t, q, v, last)
+
+
+def test_ticks_skipped_through_advance_change_nothing(paper_robot):
+    """The adaptive integrator hands the planner the state only at the ticks it reads it
+    (updates, recorded samples, a step's last tick): the same run to the last bit as with
+    the state at every tick, in a quarter of the calls or fewer."""
+    from wmm.collision import Cylinder, RobotGeometry, Scene
+    from wmm.planning import PathGenerator, PotentialField
+
+    X0 = paper_robot.task_position(Q_PAPER)
+    goal = X0 + np.array([2.0, 0.6, 0.1, 2.0, 0.6])
+
+    def planner():
+        scene = Scene([Cylinder(1.2, 0.9, 0.3)])
+        field = PotentialField(paper_robot, scene, RobotGeometry(paper_robot))
+        return PathGenerator(field, goal, X0, Q_PAPER[2])
+
+    params = SimParams(duration=1.5, integrator="adaptive", record_every=10)
+    lazy, full = planner(), planner()
+    counted = _CountingCalls(lazy)
+    wrapped = _CallsOnly(full)
+    a = Simulator(paper_robot, params=params).run(counted, Q_PAPER)
+    b = Simulator(paper_robot, params=params).run(wrapped, Q_PAPER)
+    for name in ("t", "q", "v", "tau", "X", "X_d", "Xd_dot", "e", "e_dot"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert np.array_equal(np.array(lazy.log.Z_p), np.array(full.log.Z_p))
+    assert wrapped.calls == 1501
+    assert counted.calls < 0.25 * wrapped.calls and counted.advanced > 0
+
+
+class _CountingCalls:
+    """The planner with its ``advance``, counting the calls of each kind."""
+
+    def __init__(self, planner):
+        self.planner, self.calls, self.advanced = planner, 0, 0
+
+    def __call__(self, t, q, v=None, last=None):
+        self.calls += 1
+        return self.planner(t, q, v, last)
+
+    def state_free_until(self):
+        return self.planner.state_free_until()
+
+    def advance(self, times):
+        self.advanced += len(times)
+        self.planner.advance(times)

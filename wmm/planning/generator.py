@@ -666,37 +666,78 @@ class PathGenerator:
             dt = t - self._t_prev
             if dt < 0:
                 raise PlanningError(f"time went backwards: {self._t_prev} -> {t}")
-            self._integrate(dt)
+            self._integrate((dt,))
         self._t_prev = t
         if t >= self._t_next - 1e-12:
             self._update(t, q, last, v)
             self._t_next = t + self._period
         return TaskReference(s.X_d.copy(), s.Xd_dot.copy(), s.Xd_ddot.copy())
 
-    def _integrate(self, dt: float) -> None:
-        """Advance Z_p (held command), the reference filter and the heading by ``dt``."""
-        if dt == 0.0:
+    def state_free_until(self) -> float:
+        """[s] the calls before this time need no state (no planning update is due): the
+        filter alone moves, and :meth:`advance` may stand for them. An integrator that
+        samples the reference at every control tick uses it to skip what only an update
+        would read (``q``, ``v``, ``last``); ``-inf`` before the first call."""
+        return -math.inf if self._t_prev is None else self._t_next - 1e-12
+
+    def advance(self, times) -> None:
+        """Move the reference filter through ``times`` [s] (increasing, each before
+        :meth:`state_free_until`) exactly as calls at those times would, without making
+        their references: the same sub-steps, the same numbers to the last bit."""
+        if not times:
             return
-        s = self._state
+        if self._t_prev is None or times[-1] >= self.state_free_until():
+            raise PlanningError(
+                f"advance: {times[-1]} s needs a planning update (due at {self._t_next} s); call the planner"
+            )
+        prev, dts = self._t_prev, []
+        for t in times:
+            if t < prev:
+                raise PlanningError(f"time went backwards: {prev} -> {t}")
+            dts.append(t - prev)
+            prev = t
+        self._integrate(dts)
+        self._t_prev = prev
+
+    def _integrate(self, dts) -> None:
+        """Advance Z_p (held command), the reference filter and the heading by each of ``dts``.
+
+        Semi-implicit Euler sub-steps with ``w h <= 0.05`` whatever the caller's period, on
+        Python floats (five components): the same operations, in the same order, as on
+        arrays, so the same numbers to the last bit, at a third of the cost of numpy's
+        calls on 5-vectors."""
         w = self.params.smoothing
-        # Sub-steps keep w * h <= 0.05 whatever the caller's period (semi-implicit Euler).
-        n = max(1, math.ceil(dt * w / 0.05))
-        h = dt / n
         d = self.robot.offset
-        u = self._u
-        for _ in range(n):
-            s.Z_p = s.Z_p + h * u
-            s.Xd_ddot = w * w * (s.Z_p - s.X_d) - 2.0 * w * s.Xd_dot
-            xd_prev = s.Xd_dot
-            s.Xd_dot = s.Xd_dot + h * s.Xd_ddot
-            s.X_d = s.X_d + 0.5 * h * (xd_prev + s.Xd_dot)
-            # Eq. (5) with the sub-step's mean velocity (the one X_d moved with) and a
-            # midpoint heading: second order, like the X_d update.
-            vx = 0.5 * (xd_prev[3] + s.Xd_dot[3])
-            vy = 0.5 * (xd_prev[4] + s.Xd_dot[4])
-            half = s.phi_d + 0.5 * h * (vy * math.cos(s.phi_d) - vx * math.sin(s.phi_d)) / d
-            s.phi_d += h * (vy * math.cos(half) - vx * math.sin(half)) / d
-        s.Xd_ddot = w * w * (s.Z_p - s.X_d) - 2.0 * w * s.Xd_dot
+        s = self._state
+        u = self._u.tolist()
+        z, x, xd, phi = s.Z_p.tolist(), s.X_d.tolist(), s.Xd_dot.tolist(), s.phi_d
+        ww, w2 = w * w, 2.0 * w
+        moved = False
+        for dt in dts:
+            if dt == 0.0:
+                continue
+            moved = True
+            n = max(1, math.ceil(dt * w / 0.05))
+            h = dt / n
+            hh = 0.5 * h
+            for _ in range(n):
+                z = [zi + h * ui for zi, ui in zip(z, u, strict=True)]
+                a = [ww * (zi - xi) - w2 * vi for zi, xi, vi in zip(z, x, xd, strict=True)]
+                xd_new = [vi + h * ai for vi, ai in zip(xd, a, strict=True)]
+                x = [xi + hh * (vi + vn) for xi, vi, vn in zip(x, xd, xd_new, strict=True)]
+                # Eq. (5) with the sub-step's mean velocity (the one X_d moved with) and a
+                # midpoint heading: second order, like the X_d update.
+                vx = 0.5 * (xd[3] + xd_new[3])
+                vy = 0.5 * (xd[4] + xd_new[4])
+                xd = xd_new
+                half = phi + 0.5 * h * (vy * math.cos(phi) - vx * math.sin(phi)) / d
+                phi += h * (vy * math.cos(half) - vx * math.sin(half)) / d
+        if not moved:
+            return
+        s.Z_p, s.X_d, s.Xd_dot, s.phi_d = np.array(z), np.array(x), np.array(xd), phi
+        s.Xd_ddot = np.array(
+            [ww * (zi - xi) - w2 * vi for zi, xi, vi in zip(z, x, xd, strict=True)]
+        )
 
 
 def _vec5(x, name: str) -> np.ndarray:

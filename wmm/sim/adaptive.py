@@ -178,6 +178,10 @@ def run_adaptive(
         )
         raise
     t_sample = 0.0
+    # A reference that can advance without the state (the planner between its updates,
+    # wmm.task.ReferenceSource) is not handed the dense output at ticks nobody reads.
+    advance = getattr(reference, "advance", None)
+    free_until = reference.state_free_until() if advance is not None else -math.inf
     terms, out, k1 = control(0.0, y, sample, terms)
     check(0.0, y, out, sample, terms)
     record(0.0, q, w, v, out, sample, terms, n_ticks == 0 and not ends_off_grid)
@@ -249,8 +253,25 @@ def run_adaptive(
         e_new, e_dot_new = ref_end.X_d - X_new, ref_end.Xd_dot - X_dot_new
         Q = None
         end = None  # the controller's output and rate at t_new, if a recorded sample is there
+        pending: list[float] = []  # ticks for the reference's filter alone (``advance``)
         while j <= n_ticks and tick_time(j) <= t_new:
             t_j = tick_time(j)
+            if (
+                advance is not None
+                and j % every
+                and j < n_ticks
+                and t_j < free_until
+                and tick_time(j + 1) <= t_new
+            ):
+                # Not recorded, not the step's last tick (the next step's sample), no update
+                # due: nothing reads the state here, the reference's filter alone moves.
+                pending.append(t_j)
+                stats.t = t_j
+                j += 1
+                continue
+            if pending:
+                advance(pending)
+                pending = []
             if t_j == t_new:
                 y_j, terms_j = y_new, terms_new
             else:
@@ -272,6 +293,8 @@ def run_adaptive(
                 record_final(t_j, q_j, w_j, v_j, _held(sample, t_j - t_sample), terms_j)
                 raise
             t_sample = t_j
+            if advance is not None:
+                free_until = reference.state_free_until()
             if j % every == 0 or j == n_ticks:
                 terms_j, out_j, rate_j = control(t_j, y_j, sample, terms_j)
                 check(t_j, y_j, out_j, sample, terms_j)
