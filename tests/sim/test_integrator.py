@@ -75,6 +75,7 @@ def test_adaptive_energy_error_is_as_small_as_the_reference_integrators(paper_ro
     ref = _free_motion(paper_robot, "reference", FREE_Q0, FREE_V0, 5.0)
     fast = _free_motion(paper_robot, "adaptive", FREE_Q0, FREE_V0, 5.0)
     assert fast.extras["integrator"] == "adaptive" and ref.extras["integrator"] == "reference"
+    assert fast.extras["held_steps"] == 0  # a smooth law is never held (HOLD_AFTER)
     assert fast.status == "completed" and len(fast.t) == len(ref.t)
     assert _energy_error(fast) <= _energy_error(ref), (_energy_error(fast), _energy_error(ref))
     assert np.abs(fast.constraint_residual).max() < 1e-9
@@ -212,3 +213,52 @@ class _CountingCalls:
     def advance(self, times):
         self.advanced += len(times)
         self.planner.advance(times)
+
+
+class _Relay(ZeroTorqueController):
+    """Coulomb friction of 2 N m on the arm's first joint, ``tau = -2 sign(w_1)``: a law
+    that is not even continuous, so the joint sticks in a sliding mode."""
+
+    def _tau(self, v):
+        tau = np.zeros(self.robot.nv)
+        tau[2] = -2.0 * np.sign(v[2])
+        return tau
+
+    def compute(self, q, v, ref, wheel_angles=None, t=None, terms=None):
+        return super().compute(q, v, ref, wheel_angles, t, terms)._replace(tau=self._tau(v))
+
+    def torque(self, q, v, ref, terms):
+        return self._tau(v)
+
+
+def _relay_run(robot, integrator):
+    q0 = np.array([0.5, -0.3, 0.4, 0.2, 0.3, -1.0])
+    v0 = np.array([0.0, 0.0, 1.5, 0.0, 0.0])
+    params = SimParams(duration=0.5, max_task_error=1e3, integrator=integrator)
+    return Simulator(robot, _Relay(robot), params).run(
+        ConstantReference(robot.task_position(q0)), q0, v0
+    )
+
+
+def test_a_law_the_step_cannot_resolve_is_held_as_the_reference_integrator_holds_it(
+    paper_robot, monkeypatch
+):
+    """A relay law (the step collapses at its switch): without the fallback the adaptive
+    step falls below MIN_STEP and the run diverges; with it (HOLD_AFTER) the torque is held
+    over steps of at most a sampling period, the run completes with at most 3 times the
+    reference integrator's 4 evaluations a millisecond, and its samples agree with the
+    reference integrator's (0.76 mrad on the sticking joint, 3.3 um elsewhere, measured)."""
+    import wmm.sim.adaptive as adaptive
+
+    ref = _relay_run(paper_robot, "reference")
+    held = _relay_run(paper_robot, "adaptive")
+    assert ref.status == "completed" and held.status == "completed", held.reason
+    assert held.extras["held_steps"] > 0
+    assert held.extras["evaluations"] <= 3 * 4 * 500
+    assert len(held.t) == len(ref.t)
+    diff = np.abs(np.asarray(held.q) - np.asarray(ref.q)).max(axis=0)
+    assert diff[3] < 5e-3, diff  # the sticking joint [rad]
+    assert np.delete(diff, 3).max() < 1e-4, diff
+    monkeypatch.setattr(adaptive, "HOLD_AFTER", 10**9)
+    collapsed = _relay_run(paper_robot, "adaptive")
+    assert collapsed.status == "diverged" and "fell below" in collapsed.reason, collapsed.reason

@@ -29,6 +29,17 @@ Samples are recorded every ``record_every`` sampling periods, as with
 ``reference``; a step ends on a recorded sample when one is near (its terms serve
 both), else the sample is taken from the dense output.
 
+**Where the law is not smooth enough to integrate** (a torque limit or a held joint
+switching back and forth within steps: the step collapses to tens of microseconds,
+half of them rejected), the loop falls back to the sampled-data law of the
+``reference`` integrator: after more than :data:`HOLD_AFTER` step attempts within
+one sampling period, the torque is computed at each step start (with the
+controller's logging) and held over the step, the step at most one sampling
+period, until the next recorded sample (twice as long each time the collapse
+comes back at once, up to :data:`MAX_HOLD` samples); the plant alone is then
+integrated with error control. ``AdaptiveStats.held_steps`` counts those steps (none in the
+shipped scenarios, whose results do not change).
+
 A run ends as with ``reference``: at the end of ``duration``, at a
 :class:`~wmm.signals.StopSimulation` of the reference or a callback (at a
 sample time), or as diverged (a non-finite state, a failed solve, the task error
@@ -46,10 +57,18 @@ from ..signals import StopSimulation
 from ..task import TASK_DIM, ControlOutput, TaskReference
 from . import dormand_prince as dp
 
-__all__ = ["MIN_STEP", "AdaptiveStats", "Diverged", "run_adaptive"]
+__all__ = ["HOLD_AFTER", "MIN_STEP", "AdaptiveStats", "Diverged", "run_adaptive"]
 
 #: [s] a step this short means the rate is not smooth enough to integrate (a run diverges).
 MIN_STEP = 1e-9
+#: [step attempts] more than this many within one sampling period: the torque is held over
+#: the steps until the next recorded sample (module docstring). A smooth run makes one or
+#: two a period (7 evaluations each); 10 is past any the shipped scenarios make (their
+#: step-size transients end within 6), and far below the 40 a collapsed step makes.
+HOLD_AFTER = 10
+#: [recorded samples] the longest hold: it lasts to the next recorded sample, twice as long
+#: each time the law collapses again within two sampling periods of its end, up to this.
+MAX_HOLD = 64
 
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 5.0
 _EXPONENT = -1.0 / (dp.ERROR_ORDER + 1)
@@ -70,6 +89,7 @@ class AdaptiveStats:
         self.accepted = 0
         self.rejected = 0
         self.evaluations = 0
+        self.held_steps = 0  # accepted steps with the torque held (HOLD_AFTER)
         self.t = 0.0  # [s] the time reached (for messages)
 
     def as_dict(self) -> dict:
@@ -78,6 +98,7 @@ class AdaptiveStats:
             "accepted_steps": self.accepted,
             "rejected_steps": self.rejected,
             "evaluations": self.evaluations,
+            "held_steps": self.held_steps,
         }
 
 
@@ -134,12 +155,12 @@ def run_adaptive(
     def tick_time(j: int) -> float:
         return (j * spc) * dt  # the reference integrator's t = k dt at k = j spc
 
-    def evaluate(y_s: np.ndarray, ref_s: TaskReference) -> np.ndarray:
-        """The closed loop's rate at a stage."""
+    def evaluate(y_s: np.ndarray, ref_s: TaskReference, tau_hold=None) -> np.ndarray:
+        """The closed loop's rate at a stage (``tau_hold``: the torque held instead)."""
         stats.evaluations += 1
         q, w, v = y_s[:iw], y_s[iw:iv], y_s[iv:]
         terms = kernel.task_terms(q, v, w, twist=False)
-        tau = ctrl.torque(q, v, ref_s, terms)
+        tau = ctrl.torque(q, v, ref_s, terms) if tau_hold is None else tau_hold
         return rate(y_s, None, kernel.solve_reduced(terms.M, terms.h, kernel.input_torque(tau)))
 
     def control(t, y_s, ref_s, terms=None):
@@ -190,9 +211,20 @@ def run_adaptive(
     j = 1  # the next sample
     h = min(h_max, period, t_end)
     K = np.empty((7, len(y)))
+    # The sampled-data fallback (HOLD_AFTER): step attempts since t_count, hold until hold_to,
+    # over hold_len recorded samples (doubled when the law collapses again right after).
+    t_count, attempts, hold_to, hold_len = 0.0, 0, -math.inf, 1
     while True:
         # ---- one step from t
-        h = min(h, h_max, t_end - t)
+        if t >= t_count + period:
+            t_count, attempts = t, 0
+        attempts += 1
+        if attempts > HOLD_AFTER and hold_to < t:
+            hold_len = min(2 * hold_len, MAX_HOLD) if t < hold_to + 2 * period else 1
+            r = min((int((t - tick_time(0)) / (every * period)) + hold_len) * every, n_ticks)
+            hold_to = max(tick_time(r), t + period)
+        tau_hold = out.tau if t < hold_to else None
+        h = min(h, h_max, t_end - t, period if tau_hold is not None else math.inf)
         t_new = None
         # End the step on the last recorded sample within (t + h/2, t + h] (shortened, never
         # lengthened beyond rounding: a step lengthened by a quarter, as tried, has 1.25^5 =
@@ -216,14 +248,14 @@ def run_adaptive(
                 stats.evaluations += 1
                 terms_new = kernel.task_terms(q_n, v_n, w_n)
                 ref_i = _held(sample, t + h - t_sample)
-                tau_new = ctrl.torque(q_n, v_n, ref_i, terms_new)
+                tau_new = ctrl.torque(q_n, v_n, ref_i, terms_new) if tau_hold is None else tau_hold
                 K[6] = rate(
                     y_new,
                     None,
                     kernel.solve_reduced(terms_new.M, terms_new.h, kernel.input_torque(tau_new)),
                 )
             else:
-                K[i] = evaluate(y_i, _held(sample, t + dp.C[i] * h - t_sample))
+                K[i] = evaluate(y_i, _held(sample, t + dp.C[i] * h - t_sample), tau_hold)
         err = dp.error_norm(h * (dp.E @ K), y, y_new, tol)
         if not err <= 1.0:  # also a NaN: a step too long for a state that ran away
             stats.rejected += 1
@@ -244,6 +276,8 @@ def run_adaptive(
                 )
             continue
         stats.accepted += 1
+        if tau_hold is not None:
+            stats.held_steps += 1
         if t_new is None:
             t_new = t + h
         # ---- the samples in (t, t_new]
