@@ -574,9 +574,17 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
         bar = tqdm(total=len(spec.runs), desc=spec.name, unit="run", file=sys.stderr)
 
+    first = [True]
+
     def progress(p) -> None:
         _latch.check()
         if bar is not None:
+            if first[0]:
+                # The rate and the time left count this invocation's runs, not the ones a
+                # rerun skips (tqdm's rate is (n - initial) / elapsed).
+                first[0] = False
+                bar.initial = p.skipped
+                bar.reset()
             bar.n = p.done
             bar.set_postfix_str(f"failed {p.failed}, skipped {p.skipped}", refresh=False)
             bar.refresh()
