@@ -247,7 +247,8 @@ def test_a_law_the_step_cannot_resolve_is_held_as_the_reference_integrator_holds
     step falls below MIN_STEP and the run diverges; with it (HOLD_AFTER) the torque is held
     over steps of at most a sampling period, the run completes with at most 3 times the
     reference integrator's 4 evaluations a millisecond, and its samples agree with the
-    reference integrator's (0.76 mrad on the sticking joint, 3.3 um elsewhere, measured)."""
+    reference integrator's (0.55 mrad on the sticking joint, 3.6 um elsewhere, 3,623
+    evaluations, measured)."""
     import wmm.sim.adaptive as adaptive
 
     ref = _relay_run(paper_robot, "reference")

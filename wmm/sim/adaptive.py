@@ -63,9 +63,10 @@ __all__ = ["HOLD_AFTER", "MIN_STEP", "AdaptiveStats", "Diverged", "run_adaptive"
 MIN_STEP = 1e-9
 #: [step attempts] more than this many within one sampling period: the torque is held over
 #: the steps until the next recorded sample (module docstring). A smooth run makes one or
-#: two a period (7 evaluations each); 10 is past any the shipped scenarios make (their
-#: step-size transients end within 6), and far below the 40 a collapsed step makes.
-HOLD_AFTER = 10
+#: two a period (7 evaluations each); the shipped scenarios make at most 16 in one period
+#: (the paper's scenario in its start transient; TIAGo's 7, the cluttered one 2, measured),
+#: a collapsed step about 40 (docs/performance.md): 24 lies between.
+HOLD_AFTER = 24
 #: [recorded samples] the longest hold: it lasts to the next recorded sample, twice as long
 #: each time the law collapses again within two sampling periods of its end, up to this.
 MAX_HOLD = 64
