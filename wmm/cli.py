@@ -574,15 +574,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
         bar = tqdm(total=len(spec.runs), desc=spec.name, unit="run", file=sys.stderr)
 
-    first = [True]
-
     def progress(p) -> None:
         _latch.check()
         if bar is not None:
-            if first[0]:
+            if bar.initial != p.skipped:
                 # The rate and the time left count this invocation's runs, not the ones a
                 # rerun skips (tqdm's rate is (n - initial) / elapsed).
-                first[0] = False
                 bar.initial = p.skipped
                 bar.reset()
             bar.n = p.done
