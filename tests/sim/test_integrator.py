@@ -197,6 +197,36 @@ def test_ticks_skipped_through_advance_change_nothing(paper_robot):
     assert counted.calls < 0.25 * wrapped.calls and counted.advanced > 0
 
 
+def test_a_reference_of_time_alone_is_called_only_where_it_is_read(paper_robot):
+    """The analytic references are functions of ``t`` alone (``state_free_until`` infinite):
+    the adaptive integrator calls them at the recorded samples and a step's last tick only,
+    and the run is the same to the last bit as with a call at every 1 ms tick."""
+    ref = _circle_line(paper_robot, Q_PAPER)
+    assert ref.state_free_until() == np.inf
+
+    class _EveryTick:  # the same reference without the two methods: called at every tick
+        def __init__(self):
+            self.calls = 0
+
+        def __call__(self, t, q=None, v=None, last=None):
+            self.calls += 1
+            return ref(t)
+
+    class _Counted(_EveryTick):
+        state_free_until = staticmethod(ref.state_free_until)
+        advance = staticmethod(ref.advance)
+
+    params = SimParams(duration=2.0, integrator="adaptive", record_every=10)
+    every, counted = _EveryTick(), _Counted()
+    a = Simulator(paper_robot, params=params).run(counted, Q_PAPER)
+    b = Simulator(paper_robot, params=params).run(every, Q_PAPER)
+    for name in ("t", "q", "v", "tau", "X", "X_d", "Xd_dot", "e", "e_dot"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert every.calls == 2001
+    # the 201 recorded samples, and a step's last tick where no sample is (steps of ~10 ms)
+    assert 201 <= counted.calls < 0.25 * every.calls
+
+
 class _CountingCalls:
     """The planner with its ``advance``, counting the calls of each kind."""
 

@@ -2,7 +2,10 @@ r"""Analytic task references ``X_d(t)`` with exact rates and accelerations.
 
 They are what the controller tracks in its tests and examples (the planner of
 :mod:`wmm.planning` is the other reference source). Each is a callable
-``ref(t, q, v, last) -> TaskReference`` (the state arguments are ignored).
+``ref(t, q, v, last) -> TaskReference`` (the state arguments are ignored), and a
+function of ``t`` alone: each tells the integrator so (``state_free_until`` is
+infinite, ``advance`` does nothing; :class:`~wmm.task.ReferenceSource`), and the
+adaptive integrator evaluates it only where a step or a recorded sample reads it.
 
 Motions start from rest through the time warp
 
@@ -49,6 +52,18 @@ def time_warp(t: float, ramp: float) -> tuple[float, float, float]:
     return t - ramp / 2.0, 1.0, 0.0
 
 
+class _OfTimeAlone:
+    """A reference that reads neither the state nor the last output, and keeps no state: it
+    needs no call at the ticks nobody reads (:class:`~wmm.task.ReferenceSource`)."""
+
+    def state_free_until(self) -> float:
+        """[s] Never reads the state: infinite."""
+        return math.inf
+
+    def advance(self, times) -> None:
+        """Nothing to move: the reference is a function of ``t`` alone."""
+
+
 def _vec(x, n: int, name: str) -> np.ndarray:
     a = np.array(x, dtype=float)
     if a.shape != (n,) or not np.all(np.isfinite(a)):
@@ -57,7 +72,7 @@ def _vec(x, n: int, name: str) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class ConstantReference:
+class ConstantReference(_OfTimeAlone):
     """Hold ``X_d`` (5,) [m] still."""
 
     X_d: np.ndarray
@@ -71,7 +86,7 @@ class ConstantReference:
 
 
 @dataclass(frozen=True)
-class LinearReference:
+class LinearReference(_OfTimeAlone):
     """Move from ``start`` to ``end`` (5,) [m] along a straight line at ``speed`` [m/s]
     (the norm of the 5-vector's rate), starting and stopping smoothly over ``ramp`` [s]."""
 
@@ -108,7 +123,7 @@ class LinearReference:
 
 
 @dataclass(frozen=True)
-class CircleLineReference:
+class CircleLineReference(_OfTimeAlone):
     r"""Platform point on a line, end-effector on a circle carried along with it.
 
     .. math::
@@ -186,8 +201,9 @@ class CircleLineReference:
 
 
 @dataclass(frozen=True)
-class FunctionReference:
-    """Wrap ``f(t) -> (X_d, Xd_dot, Xd_ddot)``."""
+class FunctionReference(_OfTimeAlone):
+    """Wrap ``f(t) -> (X_d, Xd_dot, Xd_ddot)``: a function of ``t`` alone (it is not called at
+    the control ticks that nobody reads)."""
 
     f: Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
