@@ -340,6 +340,34 @@ def test_paper_scenario_adaptive_matches_the_reference_integrator(runs, tmp_path
     assert abs(err_a[worst] - err_b[worst]) < 5e-4, (common[worst], err_a[worst], err_b[worst])
 
 
+def test_paper_scenario_with_compiled_stages_is_the_python_run(monkeypatch):
+    """The guard of the compiled stage evaluation (wmm-accel, issue 13): the paper's scenario
+    with the adaptive integrator, its stages compiled and in Python: the same stop, GA calls
+    and sample times; the states and the tracking error within 0.1 mm of each other at every
+    sample (round-off apart: measured 1.7 um at most in the platform's position, 19 nm in
+    the tracking error), and each summary says which kernel ran."""
+    from wmm.model import compiled
+    from wmm.scenario import load_scenario, run_scenario
+
+    if not compiled.status()[0]:
+        pytest.skip(f"no compiled kernel: {compiled.status()[1]}")
+    sc = _without_the_ga_clock(load_scenario(REPO / "scenarios" / "imece2014.yaml"))
+    a = run_scenario(sc)
+    monkeypatch.setenv(compiled.ENV, "0")
+    b = run_scenario(sc)
+    assert (a.summary.kernel, b.summary.kernel) == ("compiled", "python")
+    for key in ("status", "goal_reached", "ga_calls", "reason", "steps", "samples"):
+        assert getattr(a.summary, key) == getattr(b.summary, key), key
+    ta, tb = a.trajectory, b.trajectory
+    assert np.array_equal(ta.t, tb.t)
+    assert ta.extras["python_stages"] < 0.05 * ta.extras["evaluations"]
+    for name in ("q", "X"):
+        gap = np.abs(getattr(ta, name) - getattr(tb, name)).max()
+        assert gap < 1e-4, (name, gap)
+    err = np.abs(np.linalg.norm(ta.e, axis=1) - np.linalg.norm(tb.e, axis=1)).max()
+    assert err < 1e-4, err
+
+
 def test_paper_scenario_reproduction_criteria(runs):
     """Section 5 reproduced: target within 2 cm, no collision, manipulability above the floor
     after the start transient, within the paper's 100 s."""

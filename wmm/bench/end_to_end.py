@@ -8,7 +8,8 @@ step (:func:`wmm.bench.control.bare_step`), timed in the same run: what the pape
 motion would cost if the reference integrator's 1 ms step did nothing but its
 Pinocchio calls.
 
-Then the same scenario in this process (imports done), once per integrator, split
+Then the same scenario in this process (imports done), once per integrator (and, with
+wmm-accel installed, the adaptive one again with its Python stages), split
 into its phases: the simulation loop (planner and GA calls during the motion
 included), the GA calls, the post-run checks and the files (summary, CSV, plots).
 
@@ -18,7 +19,9 @@ an installed wheel has none and the section says so.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import os
 import resource
 import subprocess
 import sys
@@ -26,7 +29,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from ..model import Robot
+from ..model import Robot, compiled
 from .control import bare_step, tracking_start
 from .timing import BenchResult, time_call
 
@@ -34,6 +37,23 @@ __all__ = ["PAPER_SCENARIO", "bench_end_to_end"]
 
 #: The paper's scenario in a source checkout.
 PAPER_SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "imece2014.yaml"
+
+
+@contextlib.contextmanager
+def _python_stages(on: bool):
+    """``WMM_COMPILED=0`` within the block when ``on`` (the Python stage evaluation)."""
+    if not on:
+        yield
+        return
+    before = os.environ.get(compiled.ENV)
+    os.environ[compiled.ENV] = "0"
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ[compiled.ENV]
+        else:
+            os.environ[compiled.ENV] = before
 
 
 def bench_end_to_end(robot: Robot, quick: bool = False) -> list[BenchResult]:
@@ -99,21 +119,29 @@ def bench_end_to_end(robot: Robot, quick: bool = False) -> list[BenchResult]:
             ]
         # ---- in this process, by integrator and phase
         phases = {}
-        for integrator in ("adaptive",) if quick else ("adaptive", "reference"):
+        # (label, integrator, the Python stages forced): with wmm-accel, the adaptive run
+        # once with its compiled stages and once without (wmm.model.compiled).
+        variants = [("adaptive", "adaptive", False)]
+        if compiled.status()[0]:
+            variants.append(("adaptive, Python stages", "adaptive", True))
+        if not quick:
+            variants.append(("reference", "reference", False))
+        for label, integrator, python_stages in variants:
             s = dataclasses.replace(
                 sc, simulation=dataclasses.replace(sc.simulation, integrator=integrator)
             )
-            t0, p0 = time.perf_counter(), time.process_time()
-            outcome = run_scenario(s)
-            t1, p1 = time.perf_counter(), time.process_time()
-            save_outcome(outcome, Path(tmp) / "in-process" / integrator)
+            with _python_stages(python_stages):
+                t0, p0 = time.perf_counter(), time.process_time()
+                outcome = run_scenario(s)
+                t1, p1 = time.perf_counter(), time.process_time()
+            save_outcome(outcome, Path(tmp) / "in-process" / str(len(phases)))
             t2, p2 = time.perf_counter(), time.process_time()
             traj = outcome.trajectory
             ga = sum(e.wall_time for e in outcome.planner.ga_events)
             target_ga = 0.0 if outcome.target_ga is None else outcome.target_ga.wall_time
-            phases[integrator] = (traj, t1 - t0, t2 - t1, ga, target_ga, p1 - p0, p2 - p1)
+            phases[label] = (traj, t1 - t0, t2 - t1, ga, target_ga, p1 - p0, p2 - p1)
             step = min(step, time_call(bare, number, repeat))
-            if integrator == "adaptive":
+            if label == "adaptive":
                 outcome_reason = outcome.summary.reason.split(":")[0]
     traj = phases["adaptive"][0]
     sim_s = float(traj.t[-1])
@@ -158,7 +186,7 @@ def bench_end_to_end(robot: Robot, quick: bool = False) -> list[BenchResult]:
                 f"planner and {ga:.2f} s of GA during the motion included; "
                 + (
                     ", ".join(f"{k} {v}" for k, v in tr.extras.items() if k != "integrator")
-                    if integrator == "adaptive"
+                    if integrator.startswith("adaptive")
                     else f"{tr.steps} RK4 steps of 1 ms, 4 model evaluations each"
                 ),
             ),

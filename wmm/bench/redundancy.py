@@ -76,7 +76,7 @@ def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
             "GA call, warm-started",
             float(np.median(warm_t)) * 1e3,
             "ms",
-            note="aim: <= 50 ms on the paper's robot",
+            note="aim: <= 20 ms on the paper's robot (issue 13)",
         ),
         BenchResult(
             "ga",

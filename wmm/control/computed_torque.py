@@ -54,6 +54,7 @@ import numpy as np
 from scipy.linalg import lapack
 
 from ..errors import ConfigurationError, ControlError
+from ..model import compiled
 from ..model.dls import damped_least_squares, variable_damping
 from ..model.kernel import RobotKernel, TaskTerms
 from ..model.measures import SvdMeasures, svd_measures
@@ -201,6 +202,42 @@ class ComputedTorqueController:
         )
         v_dot[cols] = fixed
         return v_dot
+
+    def compiled_stage(self):
+        """A compiled stage evaluation of this law (``wmm_accel.StageKernel``,
+        :mod:`wmm.model.compiled`) for the adaptive integrator, or ``None`` where the Python
+        path is to be used: the module absent or turned off (``WMM_COMPILED=0``), a redundant
+        robot (the null-space and joint-limit terms are Python only), or a subclass that
+        changes the law.
+
+        The kernel evaluates :meth:`torque` on its branch for a square J away from
+        singularities, with the gains, threshold, torque limits and ``B`` as they are now,
+        and hands every other state back to the Python path (its ``rate`` returns False).
+        """
+        mro = type(self).__mro__
+        below = mro[: mro.index(ComputedTorqueController)]  # the subclasses, if any
+        if self.redundant or any(k in vars(c) for c in below for k in ("torque", "_law")):
+            return None
+        ok, why = compiled.status()
+        if not ok:
+            log.debug("stage evaluation: %s", why)
+            return None
+        robot = self.robot
+        k = compiled.build(robot)
+        B = np.asarray(robot.input_matrix, dtype=float)
+        eye = np.eye(robot.nv)
+        k.set_law(
+            np.asarray(self._kp, dtype=float),
+            np.asarray(self._kv, dtype=float),
+            float(self._thr),
+            bool(self.params.torque_limits),
+            np.asarray(self.torque_limit, dtype=float),
+            np.asfortranarray(eye if self._B_inv is None else self._B_inv),
+            self._B_inv is not None,
+            np.asfortranarray(B),
+            not np.array_equal(B, eye),
+        )
+        return k
 
     def reset(self) -> None:
         """Forget the logged damping/saturation state and the held joints (the rest posture

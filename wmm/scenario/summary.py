@@ -124,6 +124,10 @@ class RunSummary:
     #: ``min_clearance_m`` (the platform's, along it), ``events`` (its re-plans: ``t_s``,
     #: ``why``, ``length_m``); absent from summary.json for ``guide: none``.
     route: dict[str, Any] | None = None
+    #: The stage evaluation of the adaptive integrator: ``"compiled"`` (wmm-accel,
+    #: :mod:`wmm.model.compiled`) or ``"python"`` (also every ``reference`` run); the results
+    #: agree to round-off. Summaries written before it read as ``"python"``.
+    kernel: str = "python"
 
     @classmethod
     def keys(cls) -> tuple[str, ...]:
@@ -156,6 +160,7 @@ class RunSummary:
         d = dict(data)
         d.setdefault("plant", None)
         d.setdefault("route", None)
+        d.setdefault("kernel", "python")
         missing = [k for k in cls.keys() if k not in d]
         if missing:
             raise KeyError(f"summary.json lacks {', '.join(missing)}")
@@ -211,7 +216,8 @@ class RunSummary:
             )
         lines.append(
             f"  {self.ga_calls} GA calls, {self.sim_time_s:.2f} s simulated in "
-            f"{self.wall_time_s:.1f} s ({self.steps} steps){where}"
+            f"{self.wall_time_s:.1f} s ({self.steps} steps"
+            f"{', compiled stages' if self.kernel == 'compiled' else ''}){where}"
         )
         return "\n".join(lines)
 

@@ -53,6 +53,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..model.kernel import TaskTerms
 from ..signals import StopSimulation
 from ..task import TASK_DIM, ControlOutput, TaskReference
 from . import dormand_prince as dp
@@ -92,6 +93,10 @@ class AdaptiveStats:
         self.evaluations = 0
         self.held_steps = 0  # accepted steps with the torque held (HOLD_AFTER)
         self.t = 0.0  # [s] the time reached (for messages)
+        #: "compiled" (wmm_accel's stage evaluation, :mod:`wmm.model.compiled`) or "python"
+        self.kernel = "python"
+        #: stages the compiled kernel handed back to the Python path (another branch of the law)
+        self.python_stages = 0
 
     def as_dict(self) -> dict:
         return {
@@ -100,6 +105,8 @@ class AdaptiveStats:
             "rejected_steps": self.rejected,
             "evaluations": self.evaluations,
             "held_steps": self.held_steps,
+            "kernel": self.kernel,
+            "python_stages": self.python_stages,
         }
 
 
@@ -156,13 +163,58 @@ def run_adaptive(
     def tick_time(j: int) -> float:
         return (j * spc) * dt  # the reference integrator's t = k dt at k = j spc
 
-    def evaluate(y_s: np.ndarray, ref_s: TaskReference, tau_hold=None) -> np.ndarray:
-        """The closed loop's rate at a stage (``tau_hold``: the torque held instead)."""
+    # The compiled stage evaluation where it serves (wmm.model.compiled): the same rate,
+    # to round-off; it hands a stage back (False) where the law takes another branch.
+    make_fast = getattr(ctrl, "compiled_stage", None)
+    fast = make_fast() if make_fast is not None else None
+    if fast is not None:
+        stats.kernel = "compiled"
+    n_y = len(y)
+    tau_c = np.empty(sim.robot.nv)
+
+    def compiled_rate(y_s: np.ndarray, ref: TaskReference, s: float, tau_hold):
+        """The compiled stage's rate (its torque in ``tau_c``), or ``None`` where the Python
+        path is to evaluate the stage."""
+        if fast is None:
+            return None
+        yd = np.empty(n_y)
+        if (
+            fast.rate(y_s, ref.X_d, ref.Xd_dot, ref.Xd_ddot, s, yd, tau_c)
+            if tau_hold is None
+            else fast.rate_held(y_s, tau_hold, yd)
+        ):
+            return yd
+        stats.python_stages += 1
+        return None
+
+    def evaluate(y_s: np.ndarray, ref: TaskReference, s: float, tau_hold=None) -> np.ndarray:
+        """The closed loop's rate at a stage, the reference ``ref`` held ``s`` [s] ahead
+        (``tau_hold``: the torque held instead of the law's)."""
         stats.evaluations += 1
+        yd = compiled_rate(y_s, ref, s, tau_hold)
+        if yd is not None:
+            return yd
         q, w, v = y_s[:iw], y_s[iw:iv], y_s[iv:]
         terms = kernel.task_terms(q, v, w, twist=False)
-        tau = ctrl.torque(q, v, ref_s, terms) if tau_hold is None else tau_hold
+        tau = ctrl.torque(q, v, _held(ref, s), terms) if tau_hold is None else tau_hold
         return rate(y_s, None, kernel.solve_reduced(terms.M, terms.h, kernel.input_torque(tau)))
+
+    def last_stage(y_s: np.ndarray, ref: TaskReference, s: float, tau_hold) -> tuple:
+        """:func:`evaluate` at a step's end, with the terms (platform twist included) and the
+        torque there: ``(rate, terms, tau)``."""
+        stats.evaluations += 1
+        yd = compiled_rate(y_s, ref, s, tau_hold)
+        if yd is not None:
+            tau = tau_c.copy() if tau_hold is None else tau_hold
+            return yd, TaskTerms(*fast.last_terms()), tau
+        q, w, v = y_s[:iw], y_s[iw:iv], y_s[iv:]
+        terms = kernel.task_terms(q, v, w)
+        tau = ctrl.torque(q, v, _held(ref, s), terms) if tau_hold is None else tau_hold
+        return (
+            rate(y_s, None, kernel.solve_reduced(terms.M, terms.h, kernel.input_torque(tau))),
+            terms,
+            tau,
+        )
 
     def control(t, y_s, ref_s, terms=None):
         """``(terms, output, rate)`` at a sample or step end, with the controller's logging."""
@@ -246,17 +298,9 @@ def run_adaptive(
                 y_new = y_i
                 # The seventh stage is at y_new: its terms serve the step end's sample.
                 q_n, w_n, v_n = y_new[:iw], y_new[iw:iv], y_new[iv:]
-                stats.evaluations += 1
-                terms_new = kernel.task_terms(q_n, v_n, w_n)
-                ref_i = _held(sample, t + h - t_sample)
-                tau_new = ctrl.torque(q_n, v_n, ref_i, terms_new) if tau_hold is None else tau_hold
-                K[6] = rate(
-                    y_new,
-                    None,
-                    kernel.solve_reduced(terms_new.M, terms_new.h, kernel.input_torque(tau_new)),
-                )
+                K[6], terms_new, tau_new = last_stage(y_new, sample, t + h - t_sample, tau_hold)
             else:
-                K[i] = evaluate(y_i, _held(sample, t + dp.C[i] * h - t_sample), tau_hold)
+                K[i] = evaluate(y_i, sample, t + dp.C[i] * h - t_sample, tau_hold)
         err = dp.error_norm(h * (dp.E @ K), y, y_new, tol)
         if not err <= 1.0:  # also a NaN: a step too long for a state that ran away
             stats.rejected += 1

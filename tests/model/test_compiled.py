@@ -1,0 +1,171 @@
+"""The compiled stage evaluation (wmm-accel, wmm.model.compiled) computes what the Python
+path computes, hands back the stages where the law takes another branch, and is used only
+where it serves."""
+
+from __future__ import annotations
+
+import shutil
+from importlib import metadata
+
+import numpy as np
+import pytest
+from helpers import assert_close
+
+from wmm.control import ComputedTorqueController, LinearReference
+from wmm.model import compiled
+from wmm.model.kernel import RobotKernel
+from wmm.params import ControlParams, SimParams
+from wmm.sim import Simulator
+from wmm.sim.adaptive import _held
+from wmm.task import TaskReference
+
+
+def _installed() -> bool:
+    try:
+        metadata.version("wmm-accel")
+    except metadata.PackageNotFoundError:
+        return False
+    return True
+
+
+def test_an_installed_accel_serves_where_a_compiler_built_it():
+    """``python3 -m pip install ./accel`` on a machine with a C++ compiler (as the README's
+    commands do) gives a module this process can use; without one, wmm says why not."""
+    ok, why = compiled.status()
+    if _installed() and shutil.which("c++") is not None:
+        assert ok, why
+    if not ok:
+        assert "accel" in why
+
+
+needs_compiled = pytest.mark.skipif(
+    compiled._module()[0] is None, reason=f"no compiled kernel: {compiled._module()[1]}"
+)
+
+
+def _python_stage(kernel, ctrl, y, ref, s, tau_hold=None):
+    """The Python path of one stage (wmm.sim.adaptive's evaluate): rate and torque."""
+    nq = kernel.nq
+    q, w, v = y[:nq], y[nq : nq + 2], y[nq + 2 :]
+    terms = kernel.task_terms(q, v, w, twist=False)
+    tau = ctrl.torque(q, v, _held(ref, s), terms) if tau_hold is None else tau_hold
+    v_dot = kernel.solve_reduced(terms.M, terms.h, kernel.input_torque(tau))
+    d = kernel.robot.drive
+    yd = np.concatenate([d.platform_rates(q[2], v[0], v[1]), v[2:], v[:2], v_dot])
+    return yd, tau
+
+
+def _states(robot, rng, n=20):
+    for _ in range(n):
+        q = robot.random_configuration(rng)
+        q[3:] = np.clip(q[3:], robot.arm_lower, robot.arm_upper)
+        yield np.concatenate([q, rng.uniform(-np.pi, np.pi, 2), rng.normal(size=robot.nv)])
+
+
+@needs_compiled
+def test_compiled_terms_are_the_python_kernels(any_robot, rng):
+    robot = any_robot
+    kernel, fast = RobotKernel(robot), compiled.build(robot)
+    nq = robot.nq
+    for y in _states(robot, rng):
+        q, w, v = y[:nq], y[nq : nq + 2], y[nq + 2 :]
+        got, want = fast.terms(q, v, w), kernel.task_terms(q, v, w)
+        for name, a, b in zip(want._fields, got, want, strict=True):
+            assert_close(a, b, atol=1e-12 * max(1.0, np.abs(b).max()), what=name)
+        for a, b in zip(fast.last_terms(), got, strict=True):
+            assert np.array_equal(a, b)
+
+
+@needs_compiled
+def test_compiled_stage_is_the_python_stage(paper_robot, rng):
+    """Rate and torque of a stage against the Python path's (the law, Eq. 11, Eq. 6), with
+    the reference held 0 and 3 ms past its sample, and with a held torque."""
+    ctrl = ComputedTorqueController(paper_robot)
+    kernel, fast = RobotKernel(paper_robot), ctrl.compiled_stage()
+    n_fast = 0
+    for y in _states(paper_robot, rng, 40):
+        X = kernel.task_position(y[: paper_robot.nq])
+        ref = TaskReference(
+            X + rng.normal(0, 0.02, 5), rng.normal(0, 0.1, 5), rng.normal(0, 0.3, 5)
+        )
+        for s in (0.0, 0.003):
+            yd, tau = np.empty(len(y)), np.empty(paper_robot.nv)
+            if not fast.rate(y, ref.X_d, ref.Xd_dot, ref.Xd_ddot, s, yd, tau):
+                continue  # another branch of the law: checked below
+            n_fast += 1
+            yd_p, tau_p = _python_stage(kernel, ctrl, y, ref, s)
+            assert_close(tau, tau_p, atol=1e-9 * max(1.0, np.abs(tau_p).max()))
+            assert_close(yd, yd_p, atol=1e-9 * max(1.0, np.abs(yd_p).max()))
+        held = rng.normal(0, 5, paper_robot.nv)
+        yd = np.empty(len(y))
+        assert fast.rate_held(y, held, yd)
+        assert_close(yd, _python_stage(kernel, ctrl, y, ref, 0.0, held)[0], atol=1e-9)
+    assert n_fast > 40  # most random states are away from singularities
+
+
+@needs_compiled
+def test_compiled_stage_hands_back_where_the_law_damps_or_clips(paper_robot):
+    """sigma_min below the threshold (the arm stretched: a singularity) is the damped
+    inverse's branch: the compiled call returns False. A torque past its limit is clipped
+    as the Python law clips it."""
+    ctrl = ComputedTorqueController(paper_robot)
+    fast = ctrl.compiled_stage()
+    q = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # elbow straight: the arm's singularity
+    y = np.concatenate([q, np.zeros(2), np.zeros(paper_robot.nv)])
+    X = paper_robot.task_position(q)
+    ref = TaskReference(X + 0.01, np.zeros(5), np.zeros(5))
+    yd, tau = np.empty(len(y)), np.empty(paper_robot.nv)
+    assert not fast.rate(y, ref.X_d, ref.Xd_dot, ref.Xd_ddot, 0.0, yd, tau)
+
+    limited = ComputedTorqueController(
+        paper_robot, ControlParams(torque_limits=True), torque_limit=np.full(paper_robot.nv, 0.5)
+    )
+    fast = limited.compiled_stage()
+    kernel = RobotKernel(paper_robot)
+    q = np.array([0.0, 0.0, 0.3, 0.1, 0.4, -1.0])
+    y = np.concatenate([q, np.zeros(2), np.zeros(paper_robot.nv)])
+    ref = TaskReference(paper_robot.task_position(q) + 0.05, np.zeros(5), np.zeros(5))
+    assert fast.rate(y, ref.X_d, ref.Xd_dot, ref.Xd_ddot, 0.0, yd, tau)
+    yd_p, tau_p = _python_stage(kernel, limited, y, ref, 0.0)
+    assert np.abs(tau_p).max() == 0.5  # the case clips
+    assert_close(tau, tau_p, atol=1e-12)
+    assert_close(yd, yd_p, atol=1e-9 * np.abs(yd_p).max())
+
+
+def test_the_compiled_kernel_is_used_only_where_it_serves(paper_robot, tiago, monkeypatch):
+    """A redundant robot or a controller other than the computed torque has no compiled
+    law; WMM_COMPILED=0 selects the Python path, and status() says so."""
+    assert ComputedTorqueController(tiago).compiled_stage() is None
+
+    class _Other(ComputedTorqueController):
+        def torque(self, q, v, ref, terms):
+            return 0.5 * super().torque(q, v, ref, terms)
+
+    assert _Other(paper_robot).compiled_stage() is None
+    monkeypatch.setenv(compiled.ENV, "0")
+    ok, why = compiled.status()
+    assert not ok and compiled.ENV in why
+    assert ComputedTorqueController(paper_robot).compiled_stage() is None
+
+
+@needs_compiled
+def test_a_run_with_the_compiled_stages_is_the_python_run_to_round_off(paper_robot, monkeypatch):
+    """5 s of tracking with the adaptive integrator, compiled and Python: the same steps, the
+    states within 1e-9 (round-off, not a different law), and each run says which ran."""
+    q0 = np.array([0.0, 0.0, 0.2, 0.0, 0.3, -1.2])
+    X0 = paper_robot.task_position(q0)
+    ref = LinearReference(X0, X0 + np.array([0.3, 0.2, 0.05, 0.3, 0.2]), speed=0.1)
+    params = SimParams(duration=5.0, integrator="adaptive", record_every=10)
+
+    def run():
+        return Simulator(paper_robot, params=params).run(ref, q0)
+
+    a = run()
+    monkeypatch.setenv(compiled.ENV, "off")
+    b = run()
+    assert a.extras["kernel"] == "compiled" and b.extras["kernel"] == "python"
+    assert a.extras["python_stages"] == 0
+    assert a.extras["accepted_steps"] == b.extras["accepted_steps"]
+    assert np.array_equal(a.t, b.t)
+    for name in ("q", "v", "X", "e"):
+        assert_close(getattr(a, name), getattr(b, name), atol=1e-9, what=name)

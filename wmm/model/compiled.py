@@ -1,0 +1,128 @@
+r"""The compiled stage evaluation of the closed loop (the optional ``wmm-accel`` package).
+
+One stage of the ``adaptive`` integrator (:mod:`wmm.sim.adaptive`) evaluates, at a
+state :math:`y = [q, \theta_w, v]` and the reference held to second order from the
+last sample:
+
+1. the model's terms, :meth:`RobotKernel.task_terms <wmm.model.kernel.RobotKernel.task_terms>`
+   (one ``computeAllTerms``, the frame Jacobians, placements and classical
+   accelerations, the reduction by ``H``);
+2. the control law of :meth:`ComputedTorqueController.torque
+   <wmm.control.ComputedTorqueController.torque>`, Eqs. (21)-(24), on its branch for a
+   square task Jacobian away from singularities (:math:`J^{-1}` by LU; the clip to the
+   torque limits);
+3. Eq. (11) by Cholesky, :math:`\dot v = M^{-1}(B\tau - h)`, and Eq. (6) for the
+   platform's rates (:meth:`Simulator.rate <wmm.sim.Simulator.rate>`).
+
+In Python that is about 25 us of interpreter around 2.5 us of Pinocchio
+(docs/performance.md); ``wmm_accel.StageKernel`` does the same operations in one
+compiled call against Pinocchio's headers. Where the Python law would take another
+branch (:math:`\sigma_{min}` below ``sigma_threshold``: the damped inverse; a
+non-finite torque; a mass matrix that is not positive definite), the call returns
+``False`` and the caller evaluates the Python path, so the compiled path never decides
+what the Python path would decide differently; a redundant robot (TIAGo) or another
+controller has no compiled law
+(:meth:`ComputedTorqueController.compiled_stage
+<wmm.control.ComputedTorqueController.compiled_stage>` returns ``None``). The results
+agree with the Python path's to round-off (``tests/model/test_compiled.py``), not to
+the last bit: a run with it is recorded as such (``AdaptiveStats.kernel``).
+
+``WMM_COMPILED=0`` (or ``off``, ``false``, ``no``) in the environment selects the
+Python path; by default the compiled kernel is used where it is installed and built
+against the Pinocchio that runs (:func:`status` says why not otherwise).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from functools import lru_cache
+
+import numpy as np
+
+__all__ = ["ENV", "build", "status"]
+
+log = logging.getLogger(__name__)
+
+#: The environment variable that selects the Python path (``0``, ``off``, ``false``, ``no``).
+ENV = "WMM_COMPILED"
+_OFF = ("0", "off", "false", "no")
+
+
+@lru_cache(maxsize=1)
+def _module():
+    """``(wmm_accel or None, why not)``: the compiled module if it can serve this process."""
+    import pinocchio as pin  # first: the module finds Pinocchio's libraries loaded
+
+    try:
+        import wmm_accel
+    except ImportError as exc:
+        from importlib import metadata
+
+        try:
+            metadata.version("wmm-accel")
+        except metadata.PackageNotFoundError:
+            return None, (
+                "wmm-accel is not installed (python3 -m pip install ./accel, with a C++17 "
+                "compiler, builds it)"
+            )
+        return None, (
+            f"wmm-accel is installed without its compiled module ({exc}): it was installed "
+            "where no C++ compiler was found; reinstall ./accel with one"
+        )
+    if wmm_accel.PINOCCHIO_VERSION != pin.__version__:
+        return None, (
+            f"wmm_accel was compiled against Pinocchio {wmm_accel.PINOCCHIO_VERSION}, this "
+            f"process runs {pin.__version__}: reinstall ./accel"
+        )
+    return wmm_accel, ""
+
+
+def status() -> tuple[bool, str]:
+    """``(available, reason)``: whether a compiled kernel is to be used in
+    this process (``reason`` says why not, or ``"compiled (wmm_accel <version>)"``)."""
+    if os.environ.get(ENV, "").strip().lower() in _OFF:
+        return False, f"the Python path ({ENV}={os.environ[ENV]})"
+    mod, why = _module()
+    if mod is None:
+        return False, why
+    return True, f"compiled (wmm_accel {mod.__version__})"
+
+
+def build(robot):
+    """A ``wmm_accel.StageKernel`` for ``robot``, whatever :func:`status` says of the
+    environment variable: ``terms``, ``last_terms`` and ``rate_held`` serve at once; ``rate``
+    returns ``False`` until a controller sets its law
+    (:meth:`ComputedTorqueController.compiled_stage
+    <wmm.control.ComputedTorqueController.compiled_stage>`).
+
+    The kernel holds a copy of the model (through Pinocchio's text archive).
+
+    Raises:
+        ConfigurationError: the compiled module cannot serve this process (the reason).
+    """
+    from ..errors import ConfigurationError
+
+    mod, why = _module()
+    if mod is None:
+        raise ConfigurationError(f"no compiled stage evaluation: {why}")
+    drive, idx = robot.drive, robot.indices
+    pc_x, pc_y = drive.platform_point_in_base
+    return mod.StageKernel(
+        robot.model.saveToString(),
+        np.asfortranarray(robot.local_velocity_map, dtype=float),
+        int(robot.ee_frame_id),
+        int(robot.platform_frame_id),
+        int(idx.root_idx_q),
+        float(pc_x),
+        float(pc_y),
+        [int(i) for i in idx.arm_idx_q],
+        [bool(c) for c in idx.arm_continuous],
+        int(idx.wheel_idx_q[0]),
+        int(idx.wheel_idx_q[1]),
+        float(drive.right_sign),
+        float(drive.left_sign),
+        float(drive.wheel_radius),
+        float(drive.half_track),
+        float(drive.offset),
+    )
