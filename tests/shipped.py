@@ -39,10 +39,17 @@ def with_reference_integrator(path: Path, copy: Path) -> Path:
     return copy
 
 
+#: The environment of a run whose results are compared with the stored digests: the Python
+#: path (the digests are its results; wmm-accel's compiled evaluations agree with it to
+#: round-off only, which tests/model/test_compiled.py and the compiled-stage guards check).
+PYTHON_PATH_ENV = {"WMM_COMPILED": "0"}
+
+
 class ShippedRuns:
     """Each shipped scenario, run once through the command line; the paper's with
-    ``simulation: {integrator: reference}`` (the digest test checks it against the stored
-    results, which are that integrator's), the others with the default integrator."""
+    ``simulation: {integrator: reference}`` and the Python path (the digest test checks it
+    against the stored results, which are that integrator's), the others with the default
+    integrator."""
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
@@ -61,10 +68,12 @@ class ShippedRuns:
         for path in SCENARIOS:
             d = self._root / path.stem / "results"
             d.parent.mkdir()
+            env = None
             if path.stem == "imece2014":
                 path = with_reference_integrator(path, d.parent / "imece2014.yaml")
+                env = PYTHON_PATH_ENV
             argv = [sys.executable, "-m", "wmm", "run", str(path), "--out", str(d), "--quiet"]
-            self._jobs[path.stem] = (argv, d)
+            self._jobs[path.stem] = (argv, d, env)
         # The longest first: the paper's, on the reference integrator.
         self._pending.extend(sorted(self._jobs, key=lambda stem: stem != "imece2014"))
 
@@ -74,9 +83,13 @@ class ShippedRuns:
                 if self._closed or not self._pending:
                     return
                 stem = self._pending.popleft()
-                argv, d = self._jobs[stem]
+                argv, d, env = self._jobs[stem]
                 proc = subprocess.Popen(
-                    argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+                    argv,
+                    stdout=subprocess.PIPE,
+                    stderr=subprocess.PIPE,
+                    text=True,
+                    env=None if env is None else {**os.environ, **env},
                 )
                 self._procs.append(proc)
             try:

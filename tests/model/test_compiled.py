@@ -77,30 +77,57 @@ def test_compiled_terms_are_the_python_kernels(any_robot, rng):
 
 
 @needs_compiled
-def test_compiled_stage_is_the_python_stage(paper_robot, rng):
+def test_compiled_stage_is_the_python_stage(any_robot, rng):
     """Rate and torque of a stage against the Python path's (the law, Eq. 11, Eq. 6), with
-    the reference held 0 and 3 ms past its sample, and with a held torque."""
-    ctrl = ComputedTorqueController(paper_robot)
-    kernel, fast = RobotKernel(paper_robot), ctrl.compiled_stage()
-    n_fast = 0
-    for y in _states(paper_robot, rng, 40):
-        X = kernel.task_position(y[: paper_robot.nq])
+    the reference held 0 and 3 ms past its sample, and with a held torque. The state is
+    near the one of the controller's last compute(), which decides the joints TIAGo's law
+    holds at their limits (a third of the states start at an upper limit)."""
+    robot = any_robot
+    ctrl = ComputedTorqueController(robot)
+    kernel, fast = RobotKernel(robot), ctrl.compiled_stage()
+    nq = robot.nq
+    n_fast = n_held = 0
+    for k, y0 in enumerate(_states(robot, rng, 40)):
+        if k % 3 == 2:
+            y0[3:nq] = robot.arm_upper - 0.005
+        q0, w, v0 = y0[:nq], y0[nq : nq + 2], y0[nq + 2 :]
+        X = kernel.task_position(q0)
         ref = TaskReference(
             X + rng.normal(0, 0.02, 5), rng.normal(0, 0.1, 5), rng.normal(0, 0.3, 5)
         )
+        ctrl.compute(q0, v0, ref, w)
+        n_held += ctrl.redundant and bool(ctrl._held[0].any())
+        y = y0 + 1e-3 * rng.normal(size=len(y0))
         for s in (0.0, 0.003):
-            yd, tau = np.empty(len(y)), np.empty(paper_robot.nv)
+            yd, tau = np.empty(len(y)), np.empty(robot.nv)
             if not fast.rate(y, ref.X_d, ref.Xd_dot, ref.Xd_ddot, s, yd, tau):
                 continue  # another branch of the law: checked below
             n_fast += 1
             yd_p, tau_p = _python_stage(kernel, ctrl, y, ref, s)
             assert_close(tau, tau_p, atol=1e-9 * max(1.0, np.abs(tau_p).max()))
-            assert_close(yd, yd_p, atol=1e-9 * max(1.0, np.abs(yd_p).max()))
-        held = rng.normal(0, 5, paper_robot.nv)
+            # v_dot = M^-1 (B tau - h): TIAGo's M (light head and wrist links beside a
+            # heavy base) turns the torque's 1e-9 into up to 2e-9 of the largest rate
+            assert_close(yd, yd_p, atol=1e-8 * max(1.0, np.abs(yd_p).max()))
+        held = rng.normal(0, 5, robot.nv)
         yd = np.empty(len(y))
         assert fast.rate_held(y, held, yd)
-        assert_close(yd, _python_stage(kernel, ctrl, y, ref, 0.0, held)[0], atol=1e-9)
+        yd_p = _python_stage(kernel, ctrl, y, ref, 0.0, held)[0]
+        assert_close(yd, yd_p, atol=1e-8 * max(1.0, np.abs(yd_p).max()))
     assert n_fast > 40  # most random states are away from singularities
+    if ctrl.redundant:
+        assert n_held >= 5  # the held joints' branch was compared too
+
+
+@needs_compiled
+def test_a_redundant_law_without_its_rest_posture_is_left_to_python(tiago):
+    """TIAGo's null-space term pulls to the posture of the first compute(): before one, the
+    compiled stage hands back."""
+    fast = ComputedTorqueController(tiago).compiled_stage()
+    q = tiago.neutral_configuration()
+    y = np.concatenate([q, np.zeros(2), np.zeros(tiago.nv)])
+    X = tiago.task_position(q)
+    yd, tau = np.empty(len(y)), np.empty(tiago.nv)
+    assert not fast.rate(y, X, np.zeros(5), np.zeros(5), 0.0, yd, tau)
 
 
 @needs_compiled
@@ -132,10 +159,9 @@ def test_compiled_stage_hands_back_where_the_law_damps_or_clips(paper_robot):
     assert_close(yd, yd_p, atol=1e-9 * np.abs(yd_p).max())
 
 
-def test_the_compiled_kernel_is_used_only_where_it_serves(paper_robot, tiago, monkeypatch):
-    """A redundant robot or a controller other than the computed torque has no compiled
-    law; WMM_COMPILED=0 selects the Python path, and status() says so."""
-    assert ComputedTorqueController(tiago).compiled_stage() is None
+def test_the_compiled_kernel_is_used_only_where_it_serves(paper_robot, monkeypatch):
+    """A subclass that changes the law has no compiled kernel; WMM_COMPILED=0 selects the
+    Python path, and status() says so."""
 
     class _Other(ComputedTorqueController):
         def torque(self, q, v, ref, terms):
@@ -169,3 +195,31 @@ def test_a_run_with_the_compiled_stages_is_the_python_run_to_round_off(paper_rob
     assert np.array_equal(a.t, b.t)
     for name in ("q", "v", "X", "e"):
         assert_close(getattr(a, name), getattr(b, name), atol=1e-9, what=name)
+
+
+@needs_compiled
+def test_compiled_ga_evaluations_are_the_python_ones(any_robot, rng, monkeypatch):
+    """The GA's per-candidate kinematics (end-effector error, arm manipulability) and its
+    repair (damped Newton steps onto the target) compiled and in Python: the same numbers
+    to round-off on 40 random candidates."""
+    from wmm.params import GAParams
+    from wmm.redundancy.problem import PlacementProblem, PlacementRepair
+
+    robot = any_robot
+    q = robot.neutral_configuration()
+    q[3:] = 0.5 * (robot.arm_lower + robot.arm_upper)
+    target = robot.ee_position(q) + np.array([0.3, 0.2, 0.1])
+    problem = PlacementProblem(robot, q, target, GAParams())
+    assert problem.compiled is not None
+    X = problem.xl + (problem.xu - problem.xl) * rng.random((40, robot.nq))
+    err_c, manip_c = problem.kinematics(X)
+    repaired_c = PlacementRepair()._do(problem, X.copy())
+    monkeypatch.setenv(compiled.ENV, "0")
+    python = PlacementProblem(robot, q, target, GAParams())
+    assert python.compiled is None
+    err_p, manip_p = python.kinematics(X)
+    repaired_p = PlacementRepair()._do(python, X.copy())
+    assert_close(err_c, err_p, atol=1e-12)
+    assert_close(manip_c, manip_p, atol=1e-12 * manip_p.max())
+    assert np.abs(repaired_p - X).max() > 0.1  # the repair moved the candidates
+    assert_close(repaired_c, repaired_p, atol=1e-10)

@@ -141,6 +141,8 @@ class ComputedTorqueController:
         #: The joints held at their limits by the last compute(): (held mask, side +1 upper
         #: / -1 lower), which torque() keeps (see _bound_by_limits); None: none decided yet.
         self._held: tuple[np.ndarray, np.ndarray] | None = None
+        #: The compiled kernel of the last compiled_stage(), which compute() keeps in step.
+        self._compiled = None
 
     def _bound_by_limits(self, q, v, J, rhs, lam2, v0, v_dot, decide: bool) -> np.ndarray:
         r"""The task solved with the arm joints that would pass a limit held to it.
@@ -206,17 +208,19 @@ class ComputedTorqueController:
     def compiled_stage(self):
         """A compiled stage evaluation of this law (``wmm_accel.StageKernel``,
         :mod:`wmm.model.compiled`) for the adaptive integrator, or ``None`` where the Python
-        path is to be used: the module absent or turned off (``WMM_COMPILED=0``), a redundant
-        robot (the null-space and joint-limit terms are Python only), or a subclass that
-        changes the law.
+        path is to be used: the module absent or turned off (``WMM_COMPILED=0``), or a
+        subclass that changes the law.
 
-        The kernel evaluates :meth:`torque` on its branch for a square J away from
-        singularities, with the gains, threshold, torque limits and ``B`` as they are now,
-        and hands every other state back to the Python path (its ``rate`` returns False).
+        The kernel evaluates :meth:`torque` away from singularities (``J^-1`` by LU for a
+        square J; for a wide one the minimum-norm solve with the null-space motion and the
+        joints this controller holds at their limits), with the gains, threshold, limits
+        and ``B`` as they are now, and hands every other state back to the Python path (its
+        ``rate`` returns False: the damped inverse, a non-finite torque, no rest posture
+        yet). :meth:`compute` copies the rest posture and the held joints to it.
         """
         mro = type(self).__mro__
         below = mro[: mro.index(ComputedTorqueController)]  # the subclasses, if any
-        if self.redundant or any(k in vars(c) for c in below for k in ("torque", "_law")):
+        if any(k in vars(c) for c in below for k in ("torque", "_law", "_bound_by_limits")):
             return None
         ok, why = compiled.status()
         if not ok:
@@ -237,7 +241,38 @@ class ComputedTorqueController:
             np.asfortranarray(B),
             not np.array_equal(B, eye),
         )
+        if self.redundant:
+            p = self.params
+            k.set_null(
+                float(p.null_damping),
+                float(p.null_stiffness),
+                float(p.limit_stiffness),
+                np.asarray(self._limit_lo, dtype=float),
+                np.asarray(self._limit_hi, dtype=float),
+                bool(p.hard_limits),
+                float(p.omega_n),
+                np.where(robot.arm_continuous, -np.inf, robot.arm_lower),
+                np.where(robot.arm_continuous, np.inf, robot.arm_upper),
+            )
+        self._compiled = k
+        self._push_state()
         return k
+
+    def _push_state(self) -> None:
+        """Copy the state the law reads (the rest posture, the held joints) to the compiled
+        kernel of :meth:`compiled_stage`, if any: after each :meth:`compute` and reset."""
+        k = self._compiled
+        if k is None or not self.redundant:
+            return
+        n = self.robot.n_arm
+        rest = self.rest_posture
+        held, side = self._held if self._held is not None else (np.zeros(n, bool), np.zeros(n))
+        k.set_state(
+            np.zeros(n) if rest is None else np.asarray(rest, dtype=float),
+            rest is not None,
+            [bool(h) for h in held],
+            np.asarray(side, dtype=float),
+        )
 
     def reset(self) -> None:
         """Forget the logged damping/saturation state and the held joints (the rest posture
@@ -245,6 +280,7 @@ class ComputedTorqueController:
         self._damped_prev = False
         self._saturated_prev = False
         self._held = None
+        self._push_state()
 
     def compute(
         self,
@@ -276,6 +312,7 @@ class ComputedTorqueController:
             q, v, ref, terms
         )
         self._log_transitions(damped, saturated, sigma_min, tau, t)
+        self._push_state()
         lam = math.sqrt(lam2)
         return ControlOutput(
             tau, terms.X, X_dot, e, e_dot, v_dot, sigma_min, manip, lam, damped, saturated

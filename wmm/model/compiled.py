@@ -8,20 +8,21 @@ last sample:
    (one ``computeAllTerms``, the frame Jacobians, placements and classical
    accelerations, the reduction by ``H``);
 2. the control law of :meth:`ComputedTorqueController.torque
-   <wmm.control.ComputedTorqueController.torque>`, Eqs. (21)-(24), on its branch for a
-   square task Jacobian away from singularities (:math:`J^{-1}` by LU; the clip to the
-   torque limits);
+   <wmm.control.ComputedTorqueController.torque>`, Eqs. (21)-(24), away from
+   singularities: :math:`J^{-1}` by LU for a square J (the paper's robot); for a wide one
+   (TIAGo) the minimum-norm solve with the null-space motion and the joints the
+   controller holds at their limits; the clip to the torque limits;
 3. Eq. (11) by Cholesky, :math:`\dot v = M^{-1}(B\tau - h)`, and Eq. (6) for the
    platform's rates (:meth:`Simulator.rate <wmm.sim.Simulator.rate>`).
 
-In Python that is about 25 us of interpreter around 2.5 us of Pinocchio
-(docs/performance.md); ``wmm_accel.StageKernel`` does the same operations in one
-compiled call against Pinocchio's headers. Where the Python law would take another
-branch (:math:`\sigma_{min}` below ``sigma_threshold``: the damped inverse; a
-non-finite torque; a mass matrix that is not positive definite), the call returns
-``False`` and the caller evaluates the Python path, so the compiled path never decides
-what the Python path would decide differently; a redundant robot (TIAGo) or another
-controller has no compiled law
+In Python that is 26 us (the paper's robot) to 70 us (TIAGo) of interpreter around
+2.5-5 us of Pinocchio (docs/performance.md); ``wmm_accel.StageKernel`` does the same
+operations in one compiled call against Pinocchio's headers (4.1 and 8.7 us). Where the
+Python law would take another branch (:math:`\sigma_{min}` below ``sigma_threshold``:
+the damped inverse; a non-finite torque; a mass matrix that is not positive definite; a
+redundant robot's rest posture not set yet), the call returns ``False`` and the caller
+evaluates the Python path, so the compiled path never decides what the Python path would
+decide differently; a controller that changes the law has no compiled kernel
 (:meth:`ComputedTorqueController.compiled_stage
 <wmm.control.ComputedTorqueController.compiled_stage>` returns ``None``). The results
 agree with the Python path's to round-off (``tests/model/test_compiled.py``), not to

@@ -60,12 +60,14 @@ clearances one batched FCL query.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable
 
 import numpy as np
 from pymoo.core.problem import Problem
 from pymoo.core.repair import Repair
 
+from ..model import compiled
 from ..model.dls import damped_least_squares
 from ..model.kernel import RobotKernel
 from ..model.measures import svd_measures
@@ -81,6 +83,24 @@ ClearanceFn = Callable[[np.ndarray], np.ndarray]
 def wrap_angle(a: np.ndarray) -> np.ndarray:
     """Angles wrapped to (-pi, pi]."""
     return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+
+
+#: The compiled kernel of each robot for the per-candidate evaluations (wmm.model.compiled).
+_KERNELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _compiled_kernel(robot: Robot):
+    """wmm_accel's kernel for :meth:`PlacementProblem.kinematics` and
+    :class:`PlacementRepair` (the same numbers to round-off), or ``None`` for the Python
+    path (not installed, or ``WMM_COMPILED=0``)."""
+    if not compiled.status()[0]:
+        return None
+    k = _KERNELS.get(robot)
+    if k is None:
+        k = compiled.build(robot)
+        k.set_arm_columns([int(i) for i in robot.indices.arm_idx_v])
+        _KERNELS[robot] = k
+    return k
 
 
 class PlacementProblem(Problem):
@@ -124,6 +144,8 @@ class PlacementProblem(Problem):
         self.travel = travel
         #: ``kin(x) -> (p_e (3,), J_arm (3, n_arm))`` of one configuration (fast, unchecked).
         self.kin = RobotKernel(robot).ee_point
+        #: The compiled kinematics and repair of all candidates at once, or None (Python).
+        self.compiled = _compiled_kernel(robot)
         r = params.placement_radius
         m = params.joint_margin
         arm_lo, arm_hi = robot.arm_lower + m, robot.arm_upper - m
@@ -162,6 +184,11 @@ class PlacementProblem(Problem):
         X = np.atleast_2d(X)
         err = np.empty(len(X))
         manip = np.empty(len(X))
+        if self.compiled is not None:
+            self.compiled.kinematics(np.ascontiguousarray(X, dtype=float), self.target, err, manip)
+            if np.all(np.isfinite(manip)):
+                return err, manip
+            # a non-finite candidate: the Python loop below names the failure
         for i, x in enumerate(X):
             p, J = self.kin(x)
             err[i] = np.linalg.norm(p - self.target)
@@ -210,6 +237,18 @@ class PlacementRepair(Repair):
         w_inv = np.ones(problem.n_var)
         w_inv[:3] = 1.0 / p.repair_platform_weight
         lam2 = self.damping**2
+        if problem.compiled is not None:  # the same steps, all candidates in one call
+            problem.compiled.repair(
+                X,
+                problem.target,
+                tol,
+                w_inv,
+                lam2,
+                int(p.repair_iterations),
+                problem.xl,
+                problem.xu,
+            )
+            return X
         for i in range(len(X)):
             x = X[i]
             for _ in range(p.repair_iterations):
