@@ -44,6 +44,10 @@ target_compile_definitions(wmm_accel PRIVATE
   BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30 BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS
   BOOST_FUSION_INVOKE_MAX_ARITY=12)
 target_link_libraries(wmm_accel PRIVATE "${BOOST_SERIALIZATION}")
+# No fused multiply-adds: the operations round as Python's and numpy's do.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(wmm_accel PRIVATE -ffp-contract=off)
+endif()
 # At run time the library is where pip put it: cmeel.prefix/lib beside the extension.
 set_target_properties(wmm_accel PROPERTIES INSTALL_RPATH "$ORIGIN/cmeel.prefix/lib"
                                            BUILD_WITH_INSTALL_RPATH ON)

@@ -9,8 +9,13 @@
 //   (sigma_min below the threshold, a non-finite torque, a mass matrix that is not
 //   positive definite) the call returns false and the caller evaluates the Python path:
 //   the compiled path never decides anything the Python path would decide differently.
+// * StageKernel.control: ComputedTorqueController.compute where it is undamped and holds
+//   no joint (the step ends and recorded samples of the adaptive integrator).
 // * StageKernel.kinematics / repair: the genetic algorithm's per-candidate evaluations
 //   (wmm.redundancy.problem.PlacementProblem.kinematics, PlacementRepair._do).
+// * StageKernel.element_poses: the collision elements' world poses
+//   (wmm.collision.RobotGeometry.element_poses).
+// * advance_filter: the planner's reference filter (wmm.planning.generator), bit for bit.
 //
 // The Pinocchio model is the one the Python side serialises (Pinocchio's text archive).
 #include <nanobind/nanobind.h>
@@ -18,6 +23,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
+#include <nanobind/stl/array.h>
 
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/serialization.hpp>
@@ -30,6 +36,8 @@
 #include <Eigen/LU>
 #include <Eigen/SVD>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -82,6 +90,7 @@ class StageKernel {
                const MatRef& B, bool has_B) {
     kp_ = kp;
     kv_ = kv;
+    thr_ = sigma_threshold;
     thr2_ = sigma_threshold * sigma_threshold;
     clip_ = torque_limits;
     lim_ = torque_limit;
@@ -127,6 +136,49 @@ class StageKernel {
     side_ = side;
     any_held_ = false;
     for (bool h : held_) any_held_ = any_held_ || h;
+  }
+
+  // ---- the collision elements' world poses (wmm.collision.RobotGeometry.element_poses)
+
+  // The elements: each one's frame and its pose in that frame (origins: (n, 16), each row
+  // a row-major 4 x 4 homogeneous matrix; identity: Python's "None", the frame's own pose).
+  void set_elements(const std::vector<int>& frames, const Eigen::Ref<const RowMat>& origins,
+                    const std::vector<bool>& identity) {
+    if (origins.rows() != static_cast<Eigen::Index>(frames.size()) || origins.cols() != 16 ||
+        identity.size() != frames.size())
+      throw std::invalid_argument("origins must be (n_elements, 16), identity (n_elements,)");
+    el_frames_ = frames;
+    el_identity_ = identity;
+    el_origins_.clear();
+    for (Eigen::Index k = 0; k < origins.rows(); ++k) {
+      Eigen::Matrix4d T;
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) T(r, c) = origins(k, 4 * r + c);
+      el_origins_.emplace_back(T);
+    }
+  }
+
+  // The world pose of every element at q (framesForwardKinematics, then oMf[frame] * origin
+  // as Pinocchio's SE3 product): rotations into R (n, 9) (row-major 3 x 3 each),
+  // translations into p (n, 3); and the end-effector and platform-point positions into
+  // X (5,) [x_e, y_e, z_e, x_c, y_c].
+  void element_poses(const VecRef& q, Eigen::Ref<RowMat> R, Eigen::Ref<RowMat> p,
+                     Eigen::Ref<VectorXd> X) {
+    const Eigen::Index n = static_cast<Eigen::Index>(el_frames_.size());
+    if (q.size() != nq_ || R.rows() != n || R.cols() != 9 || p.rows() != n || p.cols() != 3 ||
+        X.size() != TASK)
+      throw std::invalid_argument("element_poses: q (nq,), R (n, 9), p (n, 3), X (5,)");
+    fill_q(q, nullptr);
+    pinocchio::framesForwardKinematics(model_, data_, qf_);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const pinocchio::SE3& oMf = data_.oMf[el_frames_[k]];
+      const pinocchio::SE3 oMe = el_identity_[k] ? oMf : oMf * el_origins_[k];
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) R(k, 3 * r + c) = oMe.rotation()(r, c);
+      p.row(k) = oMe.translation().transpose();
+    }
+    X.head<3>() = data_.oMf[ee_].translation();
+    X.tail<2>() = data_.oMf[pc_].translation().head<2>();
   }
 
   // ---- the genetic algorithm's evaluations (wmm.redundancy.problem)
@@ -216,6 +268,54 @@ class StageKernel {
     const auto w = y.segment(nq_, 2);
     const auto v = y.tail(nv_);
     compute_terms(q, v, w.data());
+    Eigen::Matrix<double, TASK, 1> X_dot, e, e_dot;
+    VectorXd v_dot_c;
+    bool saturated = false;
+    VectorXd t;
+    if (!law(q, v, Xd, Xd_dot, Xd_ddot, s, false, X_dot, e, e_dot, v_dot_c, t, saturated))
+      return false;
+    tau = t;
+    return plant(q, v, t, yd);
+  }
+
+  // ComputedTorqueController.compute at y with the reference (X_d, Xd_dot, Xd_ddot): the
+  // measured law (the SVD of J for sigma_min and the manipulability) and, for a redundant
+  // robot with hard limits, the held joints decided (only where none would be held: the
+  // call returns None otherwise, and where sigma_min is below the threshold). Writes the
+  // closed loop's rate into yd and returns (tau, X_dot, e, e_dot, v_dot, sigma_min,
+  // manipulability, saturated).
+  nb::object control(const VecRef& y, const VecRef& Xd, const VecRef& Xd_dot,
+                     const VecRef& Xd_ddot, Eigen::Ref<VectorXd> yd) {
+    if (!law_) return nb::none();
+    const auto q = y.head(nq_);
+    const auto w = y.segment(nq_, 2);
+    const auto v = y.tail(nv_);
+    compute_terms(q, v, w.data());
+    const VectorXd sv = Eigen::JacobiSVD<MatrixXd>(MatrixXd(J_)).singularValues();
+    double manip = 1.0;
+    for (Eigen::Index k = 0; k < sv.size(); ++k) manip *= sv[k];
+    const double sigma_min = sv[sv.size() - 1];
+    // variable_damping: lambda > 0 (the damped inverse, Python's) exactly when sigma_min < thr
+    if (!(sigma_min >= thr_) || !std::isfinite(manip)) return nb::none();
+    Eigen::Matrix<double, TASK, 1> X_dot, e, e_dot;
+    VectorXd v_dot_c, t;
+    bool saturated = false;
+    if (!law(q, v, Xd, Xd_dot, Xd_ddot, 0.0, true, X_dot, e, e_dot, v_dot_c, t, saturated))
+      return nb::none();
+    if (!plant(q, v, t, yd)) return nb::none();
+    return nb::make_tuple(t, VectorXd(X_dot), VectorXd(e), VectorXd(e_dot), v_dot_c, sigma_min,
+                          manip, saturated);
+  }
+
+ private:
+  // Eqs. (21)-(24) at the terms of the last compute_terms(), the reference held s seconds
+  // ahead; `decide`: compute()'s choice of held joints, here only its outcome "none held"
+  // (false where a joint would be held). False where the Python law takes another branch.
+  template <class Q, class V>
+  bool law(const Q& q, const V& v, const VecRef& Xd, const VecRef& Xd_dot,
+           const VecRef& Xd_ddot, double s, bool decide, Eigen::Matrix<double, TASK, 1>& X_dot,
+           Eigen::Matrix<double, TASK, 1>& e, Eigen::Matrix<double, TASK, 1>& e_dot,
+           VectorXd& v_dot_c, VectorXd& t, bool& saturated) {
     Eigen::Matrix<double, TASK, 1> xd, xdd;
     const Eigen::Matrix<double, TASK, 1> a = Xd_ddot;
     if (s == 0.0) {
@@ -225,31 +325,35 @@ class StageKernel {
       xd = Xd + s * Xd_dot + (0.5 * s * s) * a;
       xdd = Xd_dot + s * a;
     }
-    const Eigen::Matrix<double, TASK, 1> X_dot = J_ * v;
-    const Eigen::Matrix<double, TASK, 1> e = xd - X_;
-    const Eigen::Matrix<double, TASK, 1> e_dot = xdd - X_dot;
+    X_dot = J_ * v;
+    e = xd - X_;
+    e_dot = xdd - X_dot;
     const Eigen::Matrix<double, TASK, 1> rhs =
         a + kv_.cwiseProduct(e_dot) + kp_.cwiseProduct(e) - drift_;
-    // sigma_min(J) > sigma_threshold  <=>  J J^T - thr^2 I positive definite.
-    Eigen::Matrix<double, TASK, TASK> G = J_ * J_.transpose();
-    G.diagonal().array() -= thr2_;
-    Eigen::LLT<Eigen::Matrix<double, TASK, TASK>> llt(G);
-    if (llt.info() != Eigen::Success) return false;
-    VectorXd v_dot_c;
+    if (!decide) {  // torque(): sigma_min(J) > thr <=> J J^T - thr^2 I positive definite
+      Eigen::Matrix<double, TASK, TASK> G = J_ * J_.transpose();
+      G.diagonal().array() -= thr2_;
+      Eigen::LLT<Eigen::Matrix<double, TASK, TASK>> llt(G);
+      if (llt.info() != Eigen::Success) return false;
+    }
     if (!redundant_) {
       const Eigen::Matrix<double, TASK, TASK> Jsq = J_;
       const Eigen::PartialPivLU<Eigen::Matrix<double, TASK, TASK>> lu(Jsq);
       v_dot_c = lu.solve(rhs);
-    } else if (!redundant_law(q, v, rhs, v_dot_c)) {
+    } else if (!redundant_law(q, v, rhs, v_dot_c, decide)) {
       return false;
     }
-    VectorXd t = M_ * v_dot_c + h_;
+    t = M_ * v_dot_c + h_;
     if (has_Binv_) t = Binv_ * t;
-    if (clip_ && (t.array().abs() > lim_.array()).any()) t = t.cwiseMax(-lim_).cwiseMin(lim_);
-    if (!std::isfinite(t.squaredNorm())) return false;
-    tau = t;
-    return plant(q, v, t, yd);
+    saturated = false;
+    if (clip_ && (t.array().abs() > lim_.array()).any()) {
+      saturated = true;
+      t = t.cwiseMax(-lim_).cwiseMin(lim_);
+    }
+    return std::isfinite(t.squaredNorm());
   }
+
+ public:
 
   // The plant's rate for a torque held over the step (the integrator's fallback).
   bool rate_held(const VecRef& y, const VecRef& tau, Eigen::Ref<VectorXd> yd) {
@@ -354,7 +458,7 @@ class StageKernel {
   // ComputedTorqueController._law with measured=False and _bound_by_limits(decide=False).
   template <class Q, class V>
   bool redundant_law(const Q& q, const V& v, const Eigen::Matrix<double, TASK, 1>& rhs,
-                     VectorXd& v_dot) {
+                     VectorXd& v_dot, bool decide) {
     if (!has_rest_) return false;
     const Eigen::Index n = nv_ - 2;
     VectorXd v0 = -kd_ * v;
@@ -362,10 +466,19 @@ class StageKernel {
     v0.tail(n) -= kn_ * (arm - rest_);
     v0.tail(n) -= kl_ * (arm - arm.cwiseMax(llo_).cwiseMin(lhi_));
     if (!dls(J_, rhs, 0.0, v0, v_dot)) return false;
-    if (!hard_ || !any_held_) return true;
-    // The held joints at the bound of the side they broke; the task on the others.
     const double kv = wn_, ka = 4.0 * wn_, s = 0.01;
     const VectorXd w = v.tail(n);
+    if (hard_ && decide) {  // _bound_by_limits(decide=True): served only if none breaks its bound
+      for (Eigen::Index k = 0; k < n; ++k) {
+        const double acc = v_dot[2 + k];
+        const double a_hi = ka * (kv * (hi_[k] - s - arm[k]) - w[k]);
+        const double a_lo = ka * (-kv * (arm[k] - lo_[k] - s) - w[k]);
+        if (acc > a_hi || acc < a_lo) return false;
+      }
+      return true;
+    }
+    if (!hard_ || !any_held_) return true;
+    // The held joints at the bound of the side they broke; the task on the others.
     Eigen::Matrix<double, TASK, Eigen::Dynamic> J_free = J_;
     VectorXd v0_free = v0;
     Eigen::Matrix<double, TASK, 1> b = rhs;
@@ -426,17 +539,57 @@ class StageKernel {
   Eigen::Matrix<double, TASK, 1> X_, drift_;
   VectorXd kp_, kv_, lim_;
   MatrixXd Binv_, B_;
-  double thr2_ = 0.0;
+  double thr_ = 0.0, thr2_ = 0.0;
   bool clip_ = false, has_Binv_ = false, has_B_ = false, law_ = false;
   // a redundant robot's law (set_null, set_state)
   bool redundant_ = false, hard_ = false, has_rest_ = false, any_held_ = false;
   double kd_ = 0.0, kn_ = 0.0, kl_ = 0.0, wn_ = 0.0;
   VectorXd llo_, lhi_, lo_, hi_, rest_, side_;
   std::vector<bool> held_;
+  // the collision elements
+  std::vector<int> el_frames_;
+  std::vector<bool> el_identity_;
+  std::vector<pinocchio::SE3> el_origins_;
   // the genetic algorithm's evaluations
   std::vector<int> arm_iv_;
   MatrixXd Ja_;
 };
+
+// PathGenerator._integrate (wmm.planning.generator): the planner's reference filter and
+// heading moved through the periods `dts` with the command u held, in semi-implicit Euler
+// sub-steps with w h <= 0.05; the same operations in the same order as the Python floats'
+// (and no fused multiply-add), so the same numbers to the last bit. Returns
+// (moved, Z_p, X_d, Xd_dot, phi_d, Xd_ddot).
+using Vec5 = std::array<double, 5>;
+nb::tuple advance_filter(Vec5 z, Vec5 x, Vec5 xd, double phi, const Vec5& u,
+                         const std::vector<double>& dts, double w, double d) {
+  const double ww = w * w, w2 = 2.0 * w;
+  bool moved = false;
+  for (const double dt : dts) {
+    if (dt == 0.0) continue;
+    moved = true;
+    const int n = std::max(1, static_cast<int>(std::ceil(dt * w / 0.05)));
+    const double h = dt / n;
+    const double hh = 0.5 * h;
+    for (int k = 0; k < n; ++k) {
+      Vec5 xd_new;
+      for (int i = 0; i < 5; ++i) z[i] = z[i] + h * u[i];
+      for (int i = 0; i < 5; ++i) {
+        const double a = ww * (z[i] - x[i]) - w2 * xd[i];
+        xd_new[i] = xd[i] + h * a;
+      }
+      for (int i = 0; i < 5; ++i) x[i] = x[i] + hh * (xd[i] + xd_new[i]);
+      const double vx = 0.5 * (xd[3] + xd_new[3]);
+      const double vy = 0.5 * (xd[4] + xd_new[4]);
+      xd = xd_new;
+      const double half = phi + 0.5 * h * (vy * std::cos(phi) - vx * std::sin(phi)) / d;
+      phi += h * (vy * std::cos(half) - vx * std::sin(half)) / d;
+    }
+  }
+  Vec5 xdd;
+  for (int i = 0; i < 5; ++i) xdd[i] = ww * (z[i] - x[i]) - w2 * xd[i];
+  return nb::make_tuple(moved, z, x, xd, phi, xdd);
+}
 
 NB_MODULE(wmm_accel, m) {
   m.doc() = "wmm's closed-loop stage evaluation in one compiled call (wmm.model.compiled)";
@@ -444,6 +597,7 @@ NB_MODULE(wmm_accel, m) {
   // The Pinocchio the module was compiled against: wmm uses it only with the same version
   // (the model comes as Pinocchio's text archive).
   m.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;
+  m.def("advance_filter", &advance_filter);
   nb::class_<StageKernel>(m, "StageKernel")
       .def(nb::init<const std::string&, const MatRef&, int, int, int, double, double,
                     const std::vector<int>&, const std::vector<bool>&, int, int, double,
@@ -452,12 +606,15 @@ NB_MODULE(wmm_accel, m) {
       .def("set_null", &StageKernel::set_null)
       .def("set_state", &StageKernel::set_state)
       .def("set_arm_columns", &StageKernel::set_arm_columns)
+      .def("set_elements", &StageKernel::set_elements)
+      .def("element_poses", &StageKernel::element_poses)
       .def("kinematics", &StageKernel::kinematics)
       .def("repair", &StageKernel::repair)
       .def("terms", &StageKernel::terms)
       .def("last_terms", &StageKernel::last_terms)
       .def("rate", &StageKernel::rate)
       .def("rate_held", &StageKernel::rate_held)
+      .def("control", &StageKernel::control)
       .def_prop_ro("nq", &StageKernel::nq)
       .def_prop_ro("nv", &StageKernel::nv);
 }

@@ -223,3 +223,109 @@ def test_compiled_ga_evaluations_are_the_python_ones(any_robot, rng, monkeypatch
     assert_close(manip_c, manip_p, atol=1e-12 * manip_p.max())
     assert np.abs(repaired_p - X).max() > 0.1  # the repair moved the candidates
     assert_close(repaired_c, repaired_p, atol=1e-10)
+
+
+@needs_compiled
+def test_the_compiled_reference_filter_is_the_python_one_to_the_last_bit(paper_robot, monkeypatch):
+    """The planner's reference filter (PathGenerator._integrate) through periods of 0, 1 ms
+    and 0.2 s (several sub-steps) under a random held command: compiled and in Python, the
+    same bits."""
+    from wmm.collision import Cylinder, RobotGeometry, Scene
+    from wmm.planning import PathGenerator, PotentialField
+
+    q0 = np.array([0.0, 0.0, 0.3, 0.0, 0.3, -1.2])
+    X0 = paper_robot.task_position(q0)
+
+    def planner():
+        field = PotentialField(
+            paper_robot, Scene([Cylinder(1.2, 0.9, 0.3)]), RobotGeometry(paper_robot)
+        )
+        return PathGenerator(field, X0 + np.array([2.0, 0.6, 0.1, 2.0, 0.6]), X0, q0[2])
+
+    fast = planner()
+    monkeypatch.setenv(compiled.ENV, "0")
+    slow = planner()
+    rng = np.random.default_rng(7)
+    for k in range(200):
+        u = rng.normal(0.0, 0.3, 5)
+        fast._u, slow._u = u.copy(), u.copy()
+        dts = [0.0, 0.001, 0.001] if k % 10 else [0.2, 0.0, 0.05]
+        fast._integrate(dts)
+        slow._integrate(dts)
+    a, b = fast._state, slow._state
+    for name in ("Z_p", "X_d", "Xd_dot", "Xd_ddot"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert a.phi_d == b.phi_d
+    assert np.abs(a.X_d - X0).max() > 0.01  # the filter moved
+
+
+@needs_compiled
+def test_compiled_control_is_compute(any_robot, rng):
+    """StageKernel.control against ComputedTorqueController.compute on random states: the
+    same output to round-off where it serves (undamped, no joint to hold), None where the
+    Python law damps or holds a joint (TIAGo's states at an upper limit)."""
+    robot = any_robot
+    python, ctrl = ComputedTorqueController(robot), ComputedTorqueController(robot)
+    kernel, fast = RobotKernel(robot), ctrl.compiled_stage()
+    nq = robot.nq
+    served = handed_back = 0
+    for k, y in enumerate(_states(robot, rng, 40)):
+        if k % 3 == 2:
+            y[3:nq] = robot.arm_upper - 0.005
+        q, w, v = y[:nq], y[nq : nq + 2], y[nq + 2 :]
+        X = kernel.task_position(q)
+        ref = TaskReference(
+            X + rng.normal(0, 0.02, 5), rng.normal(0, 0.1, 5), rng.normal(0, 0.3, 5)
+        )
+        if k == 0:  # the redundant law's rest posture: the first compute()'s (Python) posture
+            ctrl.compute(q, v, ref, w)
+            python.compute(q, v, ref, w)
+        want = python.compute(q, v, ref, w)
+        held = robot.nv > 5 and bool(python._held[0].any())
+        yd = np.empty(len(y))
+        r = fast.control(y, ref.X_d, ref.Xd_dot, ref.Xd_ddot, yd)
+        if r is None:
+            handed_back += 1
+            assert want.damped or held or k == 0
+            continue
+        served += 1
+        assert not want.damped and not held
+        got = ctrl.output_from_compiled(X, r)
+        for name in ("tau", "X_dot", "e", "e_dot", "v_dot"):
+            a, b = getattr(got, name), getattr(want, name)
+            assert_close(a, b, atol=1e-9 * max(1.0, np.abs(b).max()), what=name)
+        assert got.sigma_min == pytest.approx(want.sigma_min, rel=1e-10)
+        assert got.manipulability == pytest.approx(want.manipulability, rel=1e-10)
+        assert got.saturated == want.saturated
+        v_dot = kernel.solve_reduced(
+            *kernel.reduced_dynamics(q, v, w), kernel.input_torque(want.tau)
+        )
+        assert_close(yd[nq + 2 :], v_dot, atol=1e-8 * max(1.0, np.abs(v_dot).max()))
+    assert served >= 10  # TIAGo: 17 of 40 (the rest damped or holding a joint)
+    if robot.nv > 5:
+        assert handed_back >= 5  # the held joints' states went to Python
+
+
+@needs_compiled
+def test_compiled_element_poses_are_the_python_ones_to_the_last_bit(any_robot, rng, monkeypatch):
+    """The collision elements' world poses and the task position (the field's and the
+    clearances' forward kinematics): compiled and in Python, the same bits, and the same
+    ConfigurationError for a bad q."""
+    from wmm.collision import RobotGeometry
+    from wmm.errors import ConfigurationError
+
+    robot = any_robot
+    fast = RobotGeometry(robot)
+    monkeypatch.setenv(compiled.ENV, "0")
+    slow = RobotGeometry(robot)
+    for _ in range(50):
+        q = robot.random_configuration(rng)
+        monkeypatch.setenv(compiled.ENV, "1")
+        a = fast.element_poses_and_task(q)
+        monkeypatch.setenv(compiled.ENV, "0")
+        b = slow.element_poses_and_task(q)
+        for x, y in zip(a, b, strict=True):
+            assert np.array_equal(x, y)
+    monkeypatch.setenv(compiled.ENV, "1")
+    with pytest.raises(ConfigurationError, match="non-finite"):
+        fast.element_poses_and_task(np.full(robot.nq, np.nan))

@@ -176,7 +176,7 @@ def ground_bodies(geometry: RobotGeometry, samples: int = 16, seed: int = 0) -> 
     lows = []
     for _ in range(samples):
         q[3:] = rng.uniform(robot.arm_lower, robot.arm_upper)
-        R, p, _ = geometry.element_poses(q)
+        R, p, _ = geometry.element_poses_and_task(q)
         lows.append(ground_heights(geometry, R, p))
     lows = np.array(lows)
     return (lows.max(axis=0) - lows.min(axis=0)) > 1e-6
@@ -194,6 +194,6 @@ def ground_clearances(
     if not arm.any():
         return out
     for i, q in enumerate(Q):
-        R, p, _ = geometry.element_poses(q)
+        R, p, _ = geometry.element_poses_and_task(q)
         out[i] = float(ground_heights(geometry, R, p)[arm].min())
     return out

@@ -30,6 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ConfigurationError, ModelError, format_choices
+from ..model import compiled
 from ..model.robot import Robot
 from ..model.urdf_info import Shape
 from .convex import ConvexHull, fcl_convex, load_convex_hull
@@ -169,6 +170,8 @@ class RobotGeometry:
         )
         #: The elements in their own broad-phase tree, refitted by :meth:`update`;
         #: :class:`~wmm.collision.Scene` traverses it against the obstacles' tree.
+        #: wmm-accel's kernel of the element poses, built at first use (wmm.model.compiled).
+        self._compiled = None
         self.manager = fcl.DynamicAABBTreeCollisionManager()
         self.manager.registerObjects([e.object for e in elements])
         self.manager.setup()
@@ -208,9 +211,16 @@ class RobotGeometry:
         Raises:
             ConfigurationError: ``q`` has the wrong shape or non-finite entries.
         """
-        q_full = self.robot.full_configuration(q)  # checks q
-        pin.framesForwardKinematics(self.robot.model, self._data, q_full)
-        self._place()
+        if self._compiled_poses() is not None:
+            R, p, _ = self.element_poses_and_task(q)  # checks q
+            for (_, _, obj), R_k, p_k in zip(self._placements, R, p, strict=True):
+                obj.setRotation(R_k)
+                obj.setTranslation(p_k)
+            self.manager.update()
+        else:
+            q_full = self.robot.full_configuration(q)  # checks q
+            pin.framesForwardKinematics(self.robot.model, self._data, q_full)
+            self._place()
         q = np.array(q, dtype=float)
         q.setflags(write=False)
         self.q = q
@@ -263,6 +273,49 @@ class RobotGeometry:
             rotations[k] = oMe.rotation
             translations[k] = oMe.translation
         return rotations, translations, self._data
+
+    def element_poses_and_task(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`element_poses` without the Pinocchio data: ``(rotations (n, 3, 3),
+        translations (n, 3), X (5,))``, ``X`` the task position ``[x_e, y_e, z_e, x_c,
+        y_c]`` at ``q``. With wmm-accel, one compiled call (the same forward kinematics and
+        SE3 products: the same numbers, tests/model/test_compiled.py).
+
+        Raises:
+            ConfigurationError: ``q`` has the wrong shape or non-finite entries.
+        """
+        fast = self._compiled_poses()
+        if fast is None:
+            R, p, data = self.element_poses(q)
+            oMf = data.oMf
+            X = np.concatenate(
+                [
+                    oMf[self.robot.ee_frame_id].translation,
+                    oMf[self.robot.platform_frame_id].translation[:2],
+                ]
+            )
+            return R, p, X
+        q = self.robot.check_q(q)
+        n = len(self._placements)
+        R, p, X = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty(5)
+        fast.element_poses(q, R.reshape(n, 9), p, X)
+        return R, p, X
+
+    def _compiled_poses(self):
+        """The compiled kernel of :meth:`element_poses_and_task`, or None (Python path)."""
+        if not compiled.status()[0]:
+            return None
+        if self._compiled is None:
+            k = compiled.build(self.robot)
+            origins = np.array(
+                [np.eye(4) if o is None else o.homogeneous for _, o, _ in self._placements]
+            ).reshape(len(self._placements), 16)
+            k.set_elements(
+                [int(f) for f, _, _ in self._placements],
+                np.ascontiguousarray(origins),
+                [o is None for _, o, _ in self._placements],
+            )
+            self._compiled = k
+        return self._compiled
 
     def set_element_poses(self, rotations: np.ndarray, translations: np.ndarray) -> None:
         """Place every element at the given world poses (one refit of the broad-phase tree).

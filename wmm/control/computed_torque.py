@@ -258,6 +258,22 @@ class ComputedTorqueController:
         self._push_state()
         return k
 
+    def output_from_compiled(self, X: np.ndarray, result: tuple, t: float | None = None):
+        """The :class:`~wmm.task.ControlOutput` of :meth:`compute` from the compiled kernel's
+        ``control()`` (``result``: ``(tau, X_dot, e, e_dot, v_dot, sigma_min,
+        manipulability, saturated)`` at a state whose task position is ``X``), with
+        compute()'s logging and state: the kernel serves compute() only undamped and, for a
+        redundant robot, where no joint is to be held."""
+        tau, X_dot, e, e_dot, v_dot, sigma_min, manip, saturated = result
+        if self.redundant and self.params.hard_limits:
+            n = self.robot.n_arm
+            self._held = (np.zeros(n, dtype=bool), np.zeros(n))
+        self._log_transitions(False, saturated, sigma_min, tau, t)
+        self._push_state()
+        return ControlOutput(
+            tau, X, X_dot, e, e_dot, v_dot, sigma_min, manip, 0.0, False, saturated
+        )
+
     def _push_state(self) -> None:
         """Copy the state the law reads (the rest posture, the held joints) to the compiled
         kernel of :meth:`compiled_stage`, if any: after each :meth:`compute` and reset."""

@@ -41,7 +41,7 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["ENV", "build", "status"]
+__all__ = ["ENV", "advance_filter", "build", "status"]
 
 log = logging.getLogger(__name__)
 
@@ -88,6 +88,15 @@ def status() -> tuple[bool, str]:
     if mod is None:
         return False, why
     return True, f"compiled (wmm_accel {mod.__version__})"
+
+
+def advance_filter():
+    """``wmm_accel.advance_filter`` (the planner's reference filter, bit for bit the Python
+    floats' operations: :meth:`PathGenerator._integrate
+    <wmm.planning.PathGenerator>`), or ``None`` for the Python path."""
+    if not status()[0]:
+        return None
+    return _module()[0].advance_filter
 
 
 def build(robot):

@@ -131,7 +131,6 @@ class PotentialField:
         self._elements_per_body = np.bincount(
             self.geometry.body_of_element, minlength=self.geometry.n_bodies
         ).astype(float)
-        self._ee, self._pc = robot.ee_frame_id, robot.platform_frame_id
         self._arm_bodies = ground_bodies(self.geometry)  # the bodies the ground repels
         self._placed: tuple[np.ndarray, np.ndarray] | None = None
 
@@ -259,9 +258,7 @@ class PotentialField:
         :meth:`repulsion` must use for its gradient to be exact.
         """
         geom = self.geometry
-        R, p, data = geom.element_poses(q)
-        oMf = data.oMf
-        X_q = np.concatenate([oMf[self._ee].translation, oMf[self._pc].translation[:2]])
+        R, p, X_q = geom.element_poses_and_task(q)
         w = self._weights(p, X_q)
         X = X_q
         if X_plan is not None:

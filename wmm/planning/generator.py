@@ -64,6 +64,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import PlanningError
+from ..model import compiled
 from ..model.measures import manipulability
 from ..params import PlannerParams
 from ..signals import EndOfRun
@@ -284,6 +285,8 @@ class PathGenerator:
             float(phi_start),
         )
         self._u = np.zeros(TASK_DIM)
+        #: wmm_accel's _integrate (the same numbers to the last bit), or None (Python).
+        self._advance_filter = compiled.advance_filter()
         self._t_prev: float | None = None
         self._t_next = 0.0
         self._period = 1.0 / self.params.rate
@@ -705,12 +708,19 @@ class PathGenerator:
         Semi-implicit Euler sub-steps with ``w h <= 0.05`` whatever the caller's period, on
         Python floats (five components): the same operations, in the same order, as on
         arrays, so the same numbers to the last bit, at a third of the cost of numpy's
-        calls on 5-vectors."""
+        calls on 5-vectors; with wmm-accel the same loop compiled (the same bits again:
+        tests/model/test_compiled.py)."""
         w = self.params.smoothing
         d = self.robot.offset
         s = self._state
         u = self._u.tolist()
         z, x, xd, phi = s.Z_p.tolist(), s.X_d.tolist(), s.Xd_dot.tolist(), s.phi_d
+        if self._advance_filter is not None:  # the loop below, compiled
+            moved, z, x, xd, phi, xdd = self._advance_filter(z, x, xd, phi, u, dts, w, d)
+            if moved:
+                s.Z_p, s.X_d, s.Xd_dot, s.phi_d = np.array(z), np.array(x), np.array(xd), phi
+                s.Xd_ddot = np.array(xdd)
+            return
         ww, w2 = w * w, 2.0 * w
         moved = False
         for dt in dts:

@@ -218,6 +218,13 @@ def run_adaptive(
 
     def control(t, y_s, ref_s, terms=None):
         """``(terms, output, rate)`` at a sample or step end, with the controller's logging."""
+        if fast is not None:  # compute() compiled where it is undamped and holds no joint
+            yd = np.empty(n_y)
+            r = fast.control(y_s, ref_s.X_d, ref_s.Xd_dot, ref_s.Xd_ddot, yd)
+            if r is not None:
+                stats.evaluations += terms is None  # counted as the Python path counts
+                terms = TaskTerms(*fast.last_terms())
+                return terms, ctrl.output_from_compiled(terms.X, r, t), yd
         q, w, v = y_s[:iw], y_s[iw:iv], y_s[iv:]
         if terms is None:
             stats.evaluations += 1

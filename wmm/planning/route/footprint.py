@@ -114,13 +114,13 @@ def column_bodies(geometry: RobotGeometry, samples: int = 16, seed: int = 0) -> 
     robot = geometry.robot
     rng = np.random.default_rng(seed)
     q = robot.neutral_configuration()
-    R0, p0, _ = geometry.element_poses(q)
+    R0, p0, _ = geometry.element_poses_and_task(q)
     lo = np.where(np.isfinite(robot.arm_lower), robot.arm_lower, -np.pi)
     hi = np.where(np.isfinite(robot.arm_upper), robot.arm_upper, np.pi)
     still = np.ones(len(geometry.elements), dtype=bool)
     for _ in range(samples):
         q[3:] = rng.uniform(lo, hi)
-        _, p, _ = geometry.element_poses(q)
+        _, p, _ = geometry.element_poses_and_task(q)
         still &= np.linalg.norm(p - p0, axis=1) < 1e-9
     turning = np.array(
         [
@@ -159,7 +159,7 @@ def platform_footprint(robot: Robot, bodies: np.ndarray | None = None) -> Footpr
             f"{list(geometry.body_names)}"
         )
     q = robot.neutral_configuration()  # P_c at the origin, heading 0
-    R, p, _ = geometry.element_poses(q)
+    R, p, _ = geometry.element_poses_and_task(q)
     pts = [
         _element_points(e.kind, e.size, Ri, pi, e.hull)
         for e, Ri, pi in zip(geometry.elements, R, p, strict=True)
