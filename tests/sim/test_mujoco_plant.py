@@ -250,7 +250,7 @@ def test_shipped_scenarios_on_mujoco(mujoco, name):
 
     sc = load_scenario(REPO / "scenarios" / f"{name}.yaml")
     sc = dataclasses.replace(sc, simulation=dataclasses.replace(sc.simulation, plant="mujoco"))
-    s = run_scenario(sc).summary
+    s = run_scenario(sc).summary.to_json()
     assert s["success"] and s["goal_reached"] and s["collisions"] == 0, s["reason"]
     assert s["max_tracking_error_after_transient_m"] <= 0.01
     p = s["plant"]
