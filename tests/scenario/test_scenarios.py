@@ -347,10 +347,11 @@ def test_paper_scenario_adaptive_matches_the_reference_integrator(runs, tmp_path
 def test_scenario_with_compiled_stages_is_the_python_run(name, monkeypatch):
     """The guard of the compiled stage evaluation (wmm-accel, issue 13): the paper's scenario
     and TIAGo's with the adaptive integrator, the stages compiled and in Python: the same
-    stop, GA calls and sample times; the states and the tracking error within 0.1 mm of each
-    other at every sample (round-off apart: measured 1.7 um at most in the paper's platform
-    position, 19 nm in its tracking error; TIAGo 0.77 um), and each summary says which
-    kernel ran."""
+    stop and GA calls, the stop within two samples of each other (round-off can move the
+    sample at which the goal's tolerance is met; measured: the same sample), the same sample
+    times; the states and the tracking error within 0.1 mm of each other at every common
+    sample (round-off apart: measured 1.7 um at most in the paper's platform position, 19 nm
+    in its tracking error; TIAGo 0.77 um), and each summary says which kernel ran."""
     from wmm.model import compiled
     from wmm.scenario import load_scenario, run_scenario
 
@@ -361,15 +362,18 @@ def test_scenario_with_compiled_stages_is_the_python_run(name, monkeypatch):
     monkeypatch.setenv(compiled.ENV, "0")
     b = run_scenario(sc)
     assert (a.summary.kernel, b.summary.kernel) == ("compiled", "python")
-    for key in ("status", "goal_reached", "ga_calls", "reason", "steps", "samples"):
+    for key in ("status", "goal_reached", "ga_calls"):
         assert getattr(a.summary, key) == getattr(b.summary, key), key
+    assert a.summary.reason.split(" at t = ")[0] == b.summary.reason.split(" at t = ")[0]
     ta, tb = a.trajectory, b.trajectory
-    assert np.array_equal(ta.t, tb.t)
+    n = min(len(ta.t), len(tb.t))
+    assert abs(len(ta.t) - len(tb.t)) <= 2 and n > 1000
+    assert np.array_equal(ta.t[:n], tb.t[:n])
     assert ta.extras["python_stages"] < 0.05 * ta.extras["evaluations"]
     for name in ("q", "X"):
-        gap = np.abs(getattr(ta, name) - getattr(tb, name)).max()
+        gap = np.abs(getattr(ta, name)[:n] - getattr(tb, name)[:n]).max()
         assert gap < 1e-4, (name, gap)
-    err = np.abs(np.linalg.norm(ta.e, axis=1) - np.linalg.norm(tb.e, axis=1)).max()
+    err = np.abs(np.linalg.norm(ta.e[:n], axis=1) - np.linalg.norm(tb.e[:n], axis=1)).max()
     assert err < 1e-4, err
 
 
