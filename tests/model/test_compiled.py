@@ -329,3 +329,29 @@ def test_compiled_element_poses_are_the_python_ones_to_the_last_bit(any_robot, r
     monkeypatch.setenv(compiled.ENV, "1")
     with pytest.raises(ConfigurationError, match="non-finite"):
         fast.element_poses_and_task(np.full(robot.nq, np.nan))
+
+
+def test_wmm_run_says_why_the_python_path_ran(tmp_path, monkeypatch, capsys):
+    """Without a usable compiled kernel (here: status() says it is not installed), `wmm run`
+    ends with one line on stderr that says so and why; with WMM_COMPILED=0 (the user's own
+    choice) or --quiet it says nothing."""
+    from conftest import REPO
+
+    from wmm.cli import main
+
+    scene = tmp_path / "free.yaml"
+    scene.write_text(
+        f"robot:\n  urdf: {REPO / 'urdf' / 'wmm.urdf'}\nstart:\n  platform: [0.0, 0.0]\n"
+        "  arm: [0.0, 0.3, -1.2]\ntarget:\n  ee: [2.0, 0.5, 0.6]\n"
+    )
+    why = "wmm-accel is not installed (python3 -m pip install ./accel, ...)"
+    monkeypatch.setattr(compiled, "status", lambda: (False, why))
+    argv = ["run", str(scene), "--out", str(tmp_path / "r"), "--duration", "0.2"]
+    main(argv)
+    err = capsys.readouterr().err
+    assert f"note: the Python path ran (the same results, slower): {why}" in err
+    main([*argv, "--quiet"])
+    assert "the Python path ran" not in capsys.readouterr().err
+    monkeypatch.setattr(compiled, "status", lambda: (False, f"the Python path ({compiled.ENV}=0)"))
+    main(argv)
+    assert "the Python path ran" not in capsys.readouterr().err
