@@ -213,10 +213,7 @@ class RobotGeometry:
         """
         if self._compiled_poses() is not None:
             R, p, _ = self.element_poses_and_task(q)  # checks q
-            for (_, _, obj), R_k, p_k in zip(self._placements, R, p, strict=True):
-                obj.setRotation(R_k)
-                obj.setTranslation(p_k)
-            self.manager.update()
+            self.set_element_poses(R, p)  # q is set below
         else:
             q_full = self.robot.full_configuration(q)  # checks q
             pin.framesForwardKinematics(self.robot.model, self._data, q_full)
