@@ -34,6 +34,7 @@ from ..model import compiled
 from ..model.robot import Robot
 from ..model.urdf_info import Shape
 from .convex import ConvexHull, fcl_convex, load_convex_hull
+from .screen import element_radii
 
 __all__ = ["CollisionElement", "RobotGeometry"]
 
@@ -163,6 +164,11 @@ class RobotGeometry:
         )
         self._body_of_element = np.array([e.body_index for e in elements], dtype=int)
         self._body_of_element.setflags(write=False)
+        #: (n_elements,) read-only radius [m] of the ball about each element's frame origin
+        #: that holds it (:func:`~wmm.collision.screen.element_radii`).
+        self.element_radii = element_radii(elements)
+        self.element_radii.setflags(write=False)
+        self._translations = np.zeros((len(elements), 3))
         #: ``id(fcl geometry) -> element index``: how a broad-phase callback,
         #: which sees only FCL objects, finds the element.
         self.element_of_geometry: Mapping[int, int] = MappingProxyType(
@@ -224,11 +230,14 @@ class RobotGeometry:
 
     def _place(self) -> None:
         oMf = self._data.oMf
-        for frame, origin, obj in self._placements:
+        translations = np.empty((len(self._placements), 3))
+        for k, (frame, origin, obj) in enumerate(self._placements):
             oMe = oMf[frame] if origin is None else oMf[frame] * origin
             obj.setRotation(oMe.rotation)
             obj.setTranslation(oMe.translation)
+            translations[k] = oMe.translation
         self.manager.update()
+        self._translations = translations
 
     def set_body_placement(self, body: str, transform_body_to_world: np.ndarray) -> None:
         """Place the link ``body`` at the (4, 4) world pose ``oMb`` (its elements follow).
@@ -250,6 +259,7 @@ class RobotGeometry:
                 e.object.setRotation(oMe.rotation)
                 e.object.setTranslation(oMe.translation)
         self.manager.update()
+        self._translations = np.array([e.object.getTranslation() for e in self.elements])
         self.q = None
 
     def element_poses(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, pin.Data]:
@@ -323,7 +333,25 @@ class RobotGeometry:
             obj.setRotation(R)
             obj.setTranslation(p)
         self.manager.update()
+        self._translations = np.array(translations, dtype=float)
         self.q = None
+
+    def place(self, q: np.ndarray, rotations: np.ndarray, translations: np.ndarray) -> None:
+        """:meth:`set_element_poses` with the poses :meth:`element_poses_and_task` gave at
+        ``q`` (not checked): the placement :meth:`update` ``(q)`` makes, without computing the
+        poses again."""
+        self.set_element_poses(rotations, translations)
+        q = np.array(q, dtype=float)
+        q.setflags(write=False)
+        self.q = q
+
+    @property
+    def element_translations(self) -> np.ndarray:
+        """(n_elements, 3) read-only world position [m] of each element's frame origin, as
+        placed."""
+        view = self._translations.view()
+        view.setflags(write=False)
+        return view
 
     def element_placements(self) -> np.ndarray:
         """(n_elements, 4, 4) current world pose ``oMe`` of each element."""

@@ -15,6 +15,14 @@ measured numbers). :meth:`Scene.clearance` does the same with the running
 minimum as the bound (a nearest-neighbour search) and FCL's compiled default
 callback.
 
+**The screen.** Before any of this, a query with a finite bound asks
+:mod:`wmm.collision.screen` for a lower bound of every element-obstacle distance
+(each element's bounding ball against the obstacles' exact point distances, one
+vectorised pass). Where it is beyond the bound by :data:`~wmm.collision.screen.SCREEN_MARGIN`,
+FCL would find nothing below the bound, and the query answers without it: the same
+answer, without the traversal's Python callbacks and, in a batch
+(:meth:`Scene.clearances`), without placing the elements.
+
 Narrow phase, per pair (what python-fcl 0.7 does is checked in
 ``tests/collision/test_collision_fcl.py``; docs/collision.md has the measurements):
 
@@ -47,6 +55,7 @@ from ..interrupt import latch
 from .obstacles import Obstacle
 from .results import DistanceReport, PairDistance
 from .robot_geometry import RobotGeometry
+from .screen import SCREEN_MARGIN, ObstacleBounds
 
 __all__ = ["DEFAULT_EXACT_DEPTH_LIMIT", "DEGENERATE_SEPARATION", "Scene"]
 
@@ -124,13 +133,19 @@ class Scene:
             exactly (EPA, the minimum translation depth); deeper ones get FCL's
             contact depth (MPR), which is bounded in cost but may overestimate.
             ``inf`` always uses EPA, 0 never.
+        screen: answer the queries the screen settles without FCL (module docstring); the
+            answers are the same either way (``False``: for comparisons and benchmarks).
 
     Raises:
         PlanningError: an entry is not an obstacle, or the limit is negative.
     """
 
     def __init__(
-        self, obstacles: Iterable[Obstacle], *, exact_depth_limit: float = DEFAULT_EXACT_DEPTH_LIMIT
+        self,
+        obstacles: Iterable[Obstacle],
+        *,
+        exact_depth_limit: float = DEFAULT_EXACT_DEPTH_LIMIT,
+        screen: bool = True,
     ) -> None:
         limit = float(exact_depth_limit)
         if not limit >= 0.0:
@@ -161,6 +176,18 @@ class Scene:
         self._request_signed = fcl.DistanceRequest(
             enable_nearest_points=True, enable_signed_distance=True
         )
+        self._bounds = ObstacleBounds(obstacles)
+        self._screen = bool(screen)
+        #: Queries (or rows of a batch) the screen answered without FCL (module docstring).
+        self.screened = 0
+
+    def _clear_of(self, translations: np.ndarray, radii: np.ndarray, bound: float) -> np.ndarray:
+        """Whether the screen shows every element farther than ``bound`` [m] from every
+        obstacle, for element positions ``translations`` (..., n, 3): (...,) bools."""
+        if not (self._screen and self._bounds.complete):
+            return np.zeros(np.shape(translations)[:-2], dtype=bool)
+        lower = (self._bounds.lower_bound(translations) - radii).min(axis=-1)
+        return lower >= bound + SCREEN_MARGIN
 
     def __len__(self) -> int:
         return len(self.obstacles)
@@ -201,8 +228,29 @@ class Scene:
         max_distance = _check_max_distance(max_distance)
         if q is not None:
             geometry.update(q)
+        if broad_phase and self._clear_of(
+            geometry.element_translations, geometry.element_radii, max_distance
+        ):
+            self.screened += 1
+            return self._empty_report(geometry, max_distance, 0)
         hits, calls = self._collect(geometry, max_distance, broad_phase)
         return self._report(geometry, hits, max_distance, calls)
+
+    @staticmethod
+    def _empty_report(geometry: RobotGeometry, max_distance: float, calls: int) -> DistanceReport:
+        """The report of a query that found no pair below ``max_distance``."""
+        return DistanceReport(
+            pairs=(),
+            body_names=geometry.body_names,
+            body_nearest=(None,) * geometry.n_bodies,
+            max_distance=max_distance,
+            min_distance=math.inf,
+            nearest_body=None,
+            nearest_obstacle=None,
+            collision=False,
+            narrow_phase_calls=calls,
+            q=geometry.q,
+        )
 
     def _collect(
         self, geometry: RobotGeometry, max_distance: float, broad_phase: bool
@@ -289,6 +337,8 @@ class Scene:
         max_distance: float,
         calls: int,
     ) -> DistanceReport:
+        if not hits:
+            return self._empty_report(geometry, max_distance, calls)
         best = self._resolve(geometry, hits)
         keys = sorted(best)
         n = len(keys)
@@ -370,6 +420,9 @@ class Scene:
         max_distance = _check_max_distance(max_distance)
         if q is not None:
             geometry.update(q)
+        if self._clear_of(geometry.element_translations, geometry.element_radii, max_distance):
+            self.screened += 1
+            return max_distance
         return self._clearance(geometry, max_distance)
 
     def _clearance(self, geometry: RobotGeometry, max_distance: float) -> float:
@@ -400,8 +453,24 @@ class Scene:
         if Q.ndim != 2 or Q.shape[1] != nq:
             raise ConfigurationError(f"Q must have shape (N, {nq}), got shape {Q.shape}")
         out = np.empty(len(Q))
-        update, clearance = geometry.update, self._clearance
-        for i, q in enumerate(Q):
-            update(q)
-            out[i] = clearance(geometry, max_distance)
+        if len(Q) == 0:
+            return out
+        if not math.isfinite(max_distance) and self.obstacles:  # the screen cannot answer
+            update, clearance = geometry.update, self._clearance
+            for i, q in enumerate(Q):
+                update(q)
+                out[i] = clearance(geometry, max_distance)
+            return out
+        # The poses of every row, one screen over all of them, FCL for the rows it leaves.
+        poses = [geometry.element_poses_and_task(q) for q in Q]  # checks each row
+        clear = self._clear_of(
+            np.array([p for _, p, _ in poses]), geometry.element_radii, max_distance
+        )
+        self.screened += int(clear.sum())
+        out[clear] = max_distance
+        for i in np.flatnonzero(~clear):
+            geometry.place(Q[i], poses[i][0], poses[i][1])
+            out[i] = self._clearance(geometry, max_distance)
+        if clear[-1]:  # leave the geometry placed at the last row, as a query at it does
+            geometry.place(Q[-1], poses[-1][0], poses[-1][1])
         return out
