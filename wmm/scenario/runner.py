@@ -8,7 +8,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -16,13 +16,16 @@ from ..collision import ground_bodies, ground_clearances
 from ..control import ComputedTorqueController
 from ..planning import PathGenerator, PlannerRecord, PotentialField
 from ..planning.limits import LimitGuard
-from ..planning.route import NoRouteError, RouteParams, RoutePlanner
 from ..redundancy import RedundancyResolver, RedundancyResult
 from ..sim import Simulator, Trajectory
 from .build import Built, build
 from .evaluate import summarise_run
 from .schema import Scenario
 from .summary import RunSummary
+
+# The route's module (scipy.ndimage and scipy.sparse) is loaded where a run plans a route.
+if TYPE_CHECKING:
+    from ..planning.route import RoutePlanner
 
 __all__ = ["RunOutcome", "ScenarioCheck", "check_scenario", "run_scenario"]
 
@@ -134,12 +137,16 @@ class _WarmStartedGA:
 
 
 def _route_planner(sc: Scenario, b: Built) -> RoutePlanner:
+    from ..planning.route import RouteParams, RoutePlanner
+
     return RoutePlanner(b.robot, b.scene, RouteParams(preferred=sc.potential.rho_0))
 
 
 def _plan_route(sc: Scenario, b: Built, planner: RoutePlanner, goal_platform: np.ndarray):
     """The route from the desired start's platform point to its goal placement (issue 12);
     ``ScenarioError`` (exit 2) where there is none."""
+    from ..planning.route import NoRouteError
+
     try:
         return planner.plan(b.X_start[3:], goal_platform)
     except NoRouteError as exc:
