@@ -78,3 +78,35 @@ def test_many_obstacles_are_drawn_as_collections(tmp_path):
     assert plots._legend_loc(many) != "best" and plots._legend_loc(many[:3]) == "best"
     paths = write_plots(tmp_path, _data([*many, Sphere((2.0, -1.5, 0.5), 0.4), box]))
     assert sorted(p.name for p in paths) == sorted(PLOT_FILES)
+
+
+def test_no_text_leaves_the_figure(tmp_path, monkeypatch):
+    """The fixed margins (plots._MARGINS) hold every label, title, tick label and legend, also
+    for long tick labels: tiny errors (0.0002 m), large coordinates (-1234 m), no heading."""
+    from matplotlib.figure import Figure
+
+    save = Figure.savefig
+    checked = []
+
+    def checking_savefig(fig, path, *args, **kwargs):
+        # What is drawn (visible ticks within the view, labels, titles, legends), in inches.
+        drawn = fig.get_tightbbox(fig.canvas.get_renderer())
+        width, height = fig.get_size_inches()
+        assert drawn.x0 >= -0.01 and drawn.y0 >= -0.01, (path, drawn)
+        assert drawn.x1 <= width + 0.01 and drawn.y1 <= height + 0.01, (path, drawn)
+        checked.append(path)
+        return save(fig, path, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", checking_savefig)
+    obstacles = [Cylinder(1.0, 1.5, 0.5)]
+    small = _data(obstacles)
+    small.X_d = small.X + 2e-4 * np.sin(small.t)[:, None]
+    large = _data(obstacles, phi=False)
+    for a in (large.q, large.X, large.X_d):
+        a[:, :2] -= 1234.5
+    large.goal = large.goal - np.array([1234.5, 1234.5, 0.0, 1234.5, 1234.5])
+    for k, d in enumerate((small, large)):
+        out = tmp_path / str(k)
+        out.mkdir()
+        assert len(write_plots(out, d)) == len(PLOT_FILES)
+    assert len(checked) == 2 * len(PLOT_FILES)

@@ -21,6 +21,17 @@ import numpy as np
 
 __all__ = ["PLOT_FILES", "PlotData", "write_plots"]
 
+#: ``Figure.subplots_adjust`` margins [fraction of the figure] of the time plots (7 x 4 in),
+#: Fig. 7 (7 x 6 in, equal axes) and Fig. 5 (3-D). Not ``tight_layout``: that draws every
+#: text once more to measure it, a quarter of the plots' time (issue 13). The left margin
+#: is the least of these; :func:`_left_margin` widens it for long tick labels
+#: (tests/results/test_plots.py checks that no text leaves the figure).
+_MARGINS = {
+    "time": {"left": 0.11, "right": 0.97, "bottom": 0.12, "top": 0.92},
+    "plane": {"left": 0.1, "right": 0.97, "bottom": 0.08, "top": 0.94},
+    "3d": {"left": 0.0, "right": 1.0, "bottom": 0.06, "top": 0.95},
+}
+
 PLOT_FILES = (
     "fig3_joint_angles.png",
     "fig4_base_displacement.png",
@@ -257,6 +268,28 @@ def _obstacle_3d(ax, ob, color="0.6"):
                     ax.plot(*pts[[i, j]].T, color=color, linewidth=0.8)
 
 
+def _left_margin(fig, ax, least: float) -> float:
+    """The left margin [fraction of the figure's width] that holds the y tick labels and the
+    y label of the 2-D axes ``ax``: the labels' widths as the renderer measures them, with
+    matplotlib's paddings, and at least ``least``."""
+    axis = ax.yaxis
+    lo, hi = sorted(ax.get_ylim())
+    locs = [v for v in axis.get_majorticklocs() if lo <= v <= hi]
+    labels = [s for s in axis.get_major_formatter().format_ticks(locs) if s]
+    if not labels:
+        return least
+    renderer = fig.canvas.get_renderer()
+    prop = axis.get_ticklabels()[0].get_fontproperties()
+    widest = max(renderer.get_text_width_height_descent(s, prop, ismath=False)[0] for s in labels)
+    label = axis.label
+    label_h = renderer.get_text_width_height_descent(
+        "Ag", label.get_fontproperties(), ismath=False
+    )[1]
+    # tick length and pad (3.5 + 3.5 pt), label pad (4 pt), a 6 pt edge: 17 pt in all.
+    inches = (widest + (label_h if label.get_text() else 0.0)) / fig.dpi + 17.0 / 72.0
+    return max(least, inches / fig.get_figwidth())
+
+
 def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
     """Write :data:`PLOT_FILES` into ``out_dir``; return their paths."""
     import matplotlib
@@ -266,9 +299,12 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
 
     paths = []
 
-    def save(fig, name):
+    def save(fig, name, layout="time"):
         p = Path(out_dir) / name
-        fig.tight_layout()
+        margins = dict(_MARGINS[layout])
+        if layout != "3d":
+            margins["left"] = _left_margin(fig, fig.axes[0], margins["left"])
+        fig.subplots_adjust(**margins)
         fig.savefig(p, dpi=110)
         plt.close(fig)
         paths.append(p)
@@ -320,7 +356,7 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
     span = float(np.diff(ax.get_xlim())[0])
     ax.set_box_aspect((1.0, 1.0, min(1.0, max(0.25, 3.0 * zmax / span))))
     ax.legend(fontsize=8, loc=_legend_loc(d.obstacles))
-    save(fig, PLOT_FILES[2])
+    save(fig, PLOT_FILES[2], "3d")
     # Fig. 6: end-effector errors.
     fig, ax = plt.subplots(figsize=(7, 4))
     e = d.X_d - d.X
@@ -352,7 +388,7 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
     ax.autoscale()
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc=_legend_loc(d.obstacles))
-    save(fig, PLOT_FILES[4])
+    save(fig, PLOT_FILES[4], "plane")
     # Fig. 8: platform errors.
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(t, e[:, 3], label="error of x [m]")
