@@ -1,6 +1,6 @@
 """The GA's placements with wmm-accel's compiled evaluations against the Python path (issue 13).
 
-    python benchmarks/ga_compiled.py [--paper 40] [--tiago 20] [--seed 20261216]
+    python benchmarks/ga_compiled.py [--paper 40] [--tiago 20] [--seed 20261216] [--compare screen]
 
 For each generated scene (``wmm scenes generate``, the benchmark's seed by default): the GA
 at the target as a run calls it, then a warm call for a target 5 cm away seeded with it,
@@ -8,6 +8,9 @@ once with ``WMM_COMPILED=1`` and once with ``0``. Prints, per scene, the ratios 
 chosen placements' energy and joint travel (compiled / Python) and both wall times, then
 the largest deviation, the scenes beyond the issue's 10 % and the median times. Needs
 ``./accel`` installed (else both runs are the Python path, and it says so).
+
+``--compare screen``: the same with the collision screen of wmm/collision/screen.py on and
+off (``Scene.screen``), the kernel as installed: the ratios must be exactly 1.
 """
 
 from __future__ import annotations
@@ -26,7 +29,9 @@ def main() -> None:
     ap.add_argument("--paper", type=int, default=40, help="scenes with the paper's robot")
     ap.add_argument("--tiago", type=int, default=20, help="scenes with TIAGo")
     ap.add_argument("--seed", type=int, default=20261216)
+    ap.add_argument("--compare", choices=("compiled", "screen"), default="compiled")
     args = ap.parse_args()
+    labels = ("compiled", "Python") if args.compare == "compiled" else ("screen on", "screen off")
 
     from wmm.model import compiled
     from wmm.scenario import load_scenario
@@ -46,8 +51,10 @@ def main() -> None:
             sc = load_scenario(f)
             out = {}
             for mode in ("1", "0"):
-                os.environ[compiled.ENV] = mode
+                if args.compare == "compiled":
+                    os.environ[compiled.ENV] = mode
                 b = build(sc)
+                b.scene.screen = args.compare == "compiled" or mode == "1"
                 resolver = _resolver(sc, b)
                 t0 = time.perf_counter()
                 try:
@@ -70,7 +77,7 @@ def main() -> None:
             print(
                 f"{Path(f).stem}: energy, travel ratios at the target {np.round(ratio[:2], 5)}, "
                 f"warm {np.round(ratio[2:], 5)}; target {1e3 * tct:.1f} / {1e3 * tpt:.1f} ms, "
-                f"warm {1e3 * wct:.1f} / {1e3 * wpt:.1f} ms (compiled / Python)",
+                f"warm {1e3 * wct:.1f} / {1e3 * wpt:.1f} ms ({labels[0]} / {labels[1]})",
                 flush=True,
             )
     os.environ.pop(compiled.ENV, None)
@@ -80,7 +87,7 @@ def main() -> None:
     for k, name in ((1, "at the target"), (3, "warm")):
         c = np.median([r[k] for r in rows])
         p = np.median([r[k + 1] for r in rows])
-        print(f"median GA call {name}: {1e3 * c:.1f} ms compiled, {1e3 * p:.1f} ms Python")
+        print(f"median GA call {name}: {1e3 * c:.1f} ms {labels[0]}, {1e3 * p:.1f} ms {labels[1]}")
 
 
 def _ratio(a, b):

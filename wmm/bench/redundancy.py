@@ -6,7 +6,9 @@ search for a target 5 cm away, seeded with the cold result (what the planner
 does when it runs the GA again during the motion). TIAGo: the same from its
 mid-range posture. Obstacles: the paper's four cylinders (the clearance
 constraint is evaluated by FCL for every candidate, the query capped at
-``clearance_margin + 1 m`` as in a run).
+``clearance_margin + 1 m`` as in a run). The warm call is also timed with the collision
+screen off (``Scene.screen``, wmm/collision/screen.py), in the same run: the same
+placements, the difference is the screen's.
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
     q, target, params = _case(robot)
     repeats = 1 if quick else 9
     cap = params.clearance_margin + 1.0
-    cold_t, warm_t, evals, wall = [], [], 0, 0.0
+    cold_t, warm_t, plain_t, evals, wall = [], [], [], 0, 0.0
     for k in range(repeats):
         resolver = RedundancyResolver(
             robot,
@@ -65,6 +67,13 @@ def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
         warm_t.append(time.perf_counter() - t0)
         evals += cold.evaluations + warm.evaluations
         wall += cold.wall_time + warm.wall_time
+        scene.screen = False
+        t0 = time.perf_counter()
+        plain = resolver.solve(q, target + np.array([0.05, 0.0, 0.0]), previous=cold)
+        plain_t.append(time.perf_counter() - t0)
+        scene.screen = True
+        if not np.array_equal(plain.q, warm.q):  # pragma: no cover - the screen is exact
+            raise RuntimeError("the GA's placement differs with the collision screen off")
     note = f"pop {params.pop_size}; median of {repeats} seeds; cold {cold.generations} gen, warm {warm.generations} gen"
     return [
         BenchResult(
@@ -77,6 +86,14 @@ def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
             float(np.median(warm_t)) * 1e3,
             "ms",
             note="aim: <= 20 ms on the paper's robot (issue 13)",
+        ),
+        BenchResult(
+            "ga",
+            robot.name,
+            "GA call, warm, collision screen off",
+            float(np.median(plain_t)) * 1e3,
+            "ms",
+            note="the same placements; Scene.screen = False",
         ),
         BenchResult(
             "ga",

@@ -177,14 +177,15 @@ class Scene:
             enable_nearest_points=True, enable_signed_distance=True
         )
         self._bounds = ObstacleBounds(obstacles)
-        self._screen = bool(screen)
+        #: Whether queries consult the screen (module docstring); settable, for comparisons.
+        self.screen = bool(screen)
         #: Queries (or rows of a batch) the screen answered without FCL (module docstring).
         self.screened = 0
 
     def _clear_of(self, translations: np.ndarray, radii: np.ndarray, bound: float) -> np.ndarray:
         """Whether the screen shows every element farther than ``bound`` [m] from every
         obstacle, for element positions ``translations`` (..., n, 3): (...,) bools."""
-        if not (self._screen and self._bounds.complete):
+        if not (self.screen and self._bounds.complete):
             return np.zeros(np.shape(translations)[:-2], dtype=bool)
         lower = (self._bounds.lower_bound(translations) - radii).min(axis=-1)
         return lower >= bound + SCREEN_MARGIN
