@@ -27,6 +27,18 @@ TABLE_III = [
 
 
 # ------------------------------------------------------------------ potentials
+def test_vector_length_is_numpys_norm_to_the_last_bit(rng):
+    from wmm.planning.potentials import vector_length
+
+    for n in (2, 3, 5, 6):
+        for scale in (1e-9, 1.0, 1e6):
+            for _ in range(200):
+                v = scale * rng.normal(size=8)
+                for x in (v[:n], v[8 - n :], v[:n] - v[1 : n + 1]):
+                    assert vector_length(x) == float(np.linalg.norm(x))
+    assert vector_length(np.zeros(3)) == 0.0
+
+
 def test_attractive_gradients_match_fd(rng):
     for m in (1.5, 2.0, 3.0):
         for _ in range(20):

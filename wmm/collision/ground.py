@@ -94,6 +94,9 @@ class _Kinds:
         kinds = np.array([e.kind for e in elements])
         self.body = np.array([e.body_index for e in elements], dtype=np.intp)
         self.n_bodies = geometry.n_bodies
+        #: One element per body: the least per body is the element's own (a copy, not
+        #: ``np.minimum.at``: the same numbers).
+        self.one_each = len(set(self.body.tolist())) == len(self.body) == self.n_bodies
         self.sphere = np.flatnonzero(kinds == "sphere")
         self.sphere_r = np.array([elements[k].size[0] for k in self.sphere])
         self.cylinder = np.flatnonzero(kinds == "cylinder")
@@ -142,7 +145,10 @@ def ground_heights(
     for k, vertices in kinds.hulls:
         d[k] = (vertices @ rotations[k].T + translations[k])[:, 2].min()
     out = np.full(kinds.n_bodies, np.inf)
-    np.minimum.at(out, kinds.body, d)
+    if kinds.one_each:
+        out[kinds.body] = d
+    else:
+        np.minimum.at(out, kinds.body, d)
     return out
 
 

@@ -62,7 +62,7 @@ from ..errors import PlanningError
 from ..model.robot import Robot
 from ..params import PotentialParams
 from ..task import TASK_DIM
-from .potentials import attractive, repulsive
+from .potentials import attractive, repulsive, vector_length
 
 __all__ = ["FieldEvaluation", "PotentialField"]
 
@@ -131,6 +131,8 @@ class PotentialField:
         self._elements_per_body = np.bincount(
             self.geometry.body_of_element, minlength=self.geometry.n_bodies
         ).astype(float)
+        # One element per body: a body's centre is its element's position (0 + x / 1 = x).
+        self._one_each = bool(np.all(self._elements_per_body == 1.0))
         self._arm_bodies = ground_bodies(self.geometry)  # the bodies the ground repels
         self._placed: tuple[np.ndarray, np.ndarray] | None = None
 
@@ -150,7 +152,7 @@ class PotentialField:
         active = False
         if ga_offset is not None:
             q_ga = X[:2] + np.asarray(ga_offset, dtype=float)
-            if float(np.linalg.norm(q_ga - X[3:])) < p.D:
+            if vector_length(q_ga - X[3:]) < p.D:
                 ga = attractive(X[3:], q_ga, p.xi_ga, p.m2)
                 U += ga.value
                 grad[3:] += ga.grad  # d/dz_c
@@ -168,9 +170,12 @@ class PotentialField:
     def _weights(self, translations: np.ndarray, X: np.ndarray) -> np.ndarray:
         geom = self.geometry
         centres = np.zeros((geom.n_bodies, 3))
-        np.add.at(centres, geom.body_of_element, translations)
-        centres /= self._elements_per_body[:, None]
-        reach = max(float(np.linalg.norm(X[:2] - X[3:])), 1e-3)
+        if self._one_each:
+            centres[geom.body_of_element] = translations
+        else:
+            np.add.at(centres, geom.body_of_element, translations)
+            centres /= self._elements_per_body[:, None]
+        reach = max(vector_length(X[:2] - X[3:]), 1e-3)
         w = np.clip(np.linalg.norm(centres[:, :2] - X[3:], axis=1) / reach, 0.0, 1.0)
         w[self._on_platform] = 0.0
         return w
@@ -203,7 +208,7 @@ class PotentialField:
         w = weights
         report = self.scene.distances(self.geometry, None, rho_0)
         diff = X - goal
-        rho_rt = float(np.linalg.norm(diff))
+        rho_rt = vector_length(diff)
         grad = np.zeros(TASK_DIM)
         if not report.pairs:
             return 0.0, grad, report, rho_rt
@@ -235,7 +240,7 @@ class PotentialField:
         R, t = self._placed
         ground = ground_heights(self.geometry, R, t)
         diff = X - goal
-        rho_rt = float(np.linalg.norm(diff))
+        rho_rt = vector_length(diff)
         U, grad, c_rt = 0.0, np.zeros(TASK_DIM), 0.0
         for b in np.flatnonzero(self._arm_bodies):
             term = repulsive(float(ground[b]), rho_rt, p.eta, p.ground_rho_0, p.rt_exponent)

@@ -71,6 +71,7 @@ from ..signals import EndOfRun
 from ..task import TASK_DIM, ControlOutput, TaskReference
 from .field import FieldEvaluation, PotentialField
 from .limits import GuardResult, LimitGuard
+from .potentials import vector_length
 
 __all__ = [
     "GAEvent",
@@ -527,7 +528,7 @@ class PathGenerator:
         farther than d, the turned target drew the platform sideways, which
         turned the heading further, and the robot circled; see docs/planning.md.)
         """
-        if float(np.linalg.norm(X[:3] - self.goal[:3])) < self.field.params.D:
+        if vector_length(X[:3] - self.goal[:3]) < self.field.params.D:
             return self._goal_offset
         if self.route is not None and self._delta_local is not None and not self._final():
             return self._from_route_frame(self._offset_local(), self._s)
@@ -554,8 +555,8 @@ class PathGenerator:
         beta = float(z_err @ z_err)  # Eq. (18)
         alpha = 1.0 / (p.feedback_gain * beta + 1.0 / p.alpha_max)  # Eq. (20)
         u = -alpha * p.gradient_gain * grad  # Eqs. (16), (19)
-        s_e = np.linalg.norm(u[:3]) / p.speed_ee
-        s_c = np.linalg.norm(u[3:]) / p.speed_platform
+        s_e = vector_length(u[:3]) / p.speed_ee
+        s_c = vector_length(u[3:]) / p.speed_platform
         scale = max(s_e, s_c, 1.0)
         self._u = u / scale
         if self.guard is not None:  # joint limits on the planned motion
@@ -592,7 +593,7 @@ class PathGenerator:
         self, t: float, ev: FieldEvaluation, grad: np.ndarray, ee: np.ndarray, ee_speed: float
     ) -> None:
         p = self.params
-        ee_dist = float(np.linalg.norm(ee - self.goal[:3]))
+        ee_dist = vector_length(ee - self.goal[:3])
         rho = ev.rho_rt if self.route is None else self.remaining(ev.X)
         # Goal: the robot's end-effector within tolerance and slow (< 1 cm/s), for goal_hold.
         slow = ee_speed < 0.01
@@ -607,10 +608,10 @@ class PathGenerator:
                 )
         else:
             self._goal_since = None
-        if float(np.linalg.norm(ev.X[:3] - self.goal[:3])) < p.goal_tolerance:
+        if vector_length(ev.X[:3] - self.goal[:3]) < p.goal_tolerance:
             return  # the planner's point has arrived; the robot is catching up
         # Local minimum: the total force vanishes away from the target.
-        if float(np.linalg.norm(grad)) < p.stall_force:
+        if vector_length(grad) < p.stall_force:
             if self._small_grad_since is None:
                 self._small_grad_since = t
             if t - self._small_grad_since >= 1.0:

@@ -31,6 +31,7 @@ that the potentials are in J (the planner only uses their gradients).
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -59,10 +60,17 @@ class RepulsiveTerm(NamedTuple):
     d_rho_rt: float
 
 
+def vector_length(v: np.ndarray) -> float:
+    """``|v|`` [units of v] of a contiguous 1-D float array: ``np.linalg.norm``'s own
+    ``sqrt(v . v)``, bit for bit, without its dispatch (about 4 us of a planner update's
+    dozen norms; tests/planning/test_potentials.py compares the two)."""
+    return math.sqrt(v.dot(v))
+
+
 def attractive(q_rob: np.ndarray, q_tar: np.ndarray, xi: float, m: float) -> AttractiveTerm:
     r"""``1/2 xi |q_tar - q_rob|^m`` and its gradient ``-m/2 xi |d|^(m-2) d`` (``d = q_tar - q_rob``)."""
     d = np.asarray(q_tar, dtype=float) - np.asarray(q_rob, dtype=float)
-    r = float(np.linalg.norm(d))
+    r = vector_length(d)
     if r == 0.0:
         return AttractiveTerm(0.0, np.zeros_like(d))
     value = 0.5 * xi * r**m
