@@ -16,6 +16,10 @@
 // * StageKernel.element_poses: the collision elements' world poses
 //   (wmm.collision.RobotGeometry.element_poses).
 // * advance_filter: the planner's reference filter (wmm.planning.generator), bit for bit.
+// * FieldKernel.evaluate: the potential field's terms around its FCL queries
+//   (wmm.planning.field.PotentialField.evaluate): the bodies' placement and attachment
+//   weights, Eq. (13), the ground's Eq. (14) and the collision screen's lower bound
+//   (wmm.collision.screen); the repulsion from the obstacles stays with python-fcl.
 //
 // The Pinocchio model is the one the Python side serialises (Pinocchio's text archive).
 #include <nanobind/nanobind.h>
@@ -591,9 +595,212 @@ nb::tuple advance_filter(Vec5 z, Vec5 x, Vec5 xd, double phi, const Vec5& u,
   return nb::make_tuple(moved, z, x, xd, phi, xdd);
 }
 
+
+// wmm.planning.field.PotentialField.evaluate without its FCL queries, for one robot
+// geometry (its elements, bodies and ground shapes) and one scene (the screen's bounds).
+// The same formulas as the Python path; round-off may differ (numpy's reductions).
+class FieldKernel {
+ public:
+  // body (n_e,) body of each element; n_bodies; on_platform, arm (n_bodies,): the bodies
+  // with weight 0 and those the ground repels; kind (n_e,) 0 sphere, 1 cylinder, 2 box,
+  // 3 hull; shape (n_e, 3): sphere (r, -, -), cylinder (r, length/2, -), box (size/2);
+  // hulls: per element its vertices (m, 3) (empty unless a hull); radii (n_e,): the
+  // screen's balls; cyl (k, 5) [cx, cy, cz, r, h/2], box (k, 15) [c, R row-major, half],
+  // ball (k, 4) [c, r].
+  FieldKernel(const std::vector<int>& body, int n_bodies, const std::vector<bool>& on_platform,
+              const std::vector<bool>& arm, const std::vector<int>& kind,
+              const Eigen::Ref<const RowMat>& shape, const std::vector<RowMat>& hulls,
+              const VecRef& radii, const Eigen::Ref<const RowMat>& cyl,
+              const Eigen::Ref<const RowMat>& box, const Eigen::Ref<const RowMat>& ball)
+      : body_(body), nb_(n_bodies), on_platform_(on_platform), arm_(arm), kind_(kind),
+        shape_(shape), hulls_(hulls), radii_(radii), cyl_(cyl), box_(box), ball_(ball) {
+    const size_t n = body_.size();
+    if (kind_.size() != n || static_cast<size_t>(shape_.rows()) != n || hulls_.size() != n ||
+        static_cast<size_t>(radii_.size()) != n || on_platform_.size() != static_cast<size_t>(nb_) ||
+        arm_.size() != static_cast<size_t>(nb_))
+      throw std::invalid_argument("FieldKernel: inconsistent element or body arrays");
+    count_.assign(nb_, 0.0);
+    for (int b : body_) count_.at(b) += 1.0;
+    any_arm_ = std::find(arm_.begin(), arm_.end(), true) != arm_.end();
+  }
+
+  // params: [xi, m1, xi_ga, m2, D, eta, n, ground_rho_0]. Writes X (5,), w (n_bodies,),
+  // R (n, 9) and the shifted translations p (n, 3), grad_att (5,), grad_ground (5,);
+  // returns (U_att, ga_active, U_ground, ground_clearance, lower_bound).
+  nb::tuple evaluate(StageKernel& k, const VecRef& q, const VecRef& X_plan, bool has_plan,
+                     const VecRef& goal, const VecRef& ga_offset, bool has_ga,
+                     const VecRef& params, Eigen::Ref<RowMat> R, Eigen::Ref<RowMat> p,
+                     Eigen::Ref<VectorXd> X, Eigen::Ref<VectorXd> w,
+                     Eigen::Ref<VectorXd> g_att, Eigen::Ref<VectorXd> g_gnd) {
+    const Eigen::Index n = static_cast<Eigen::Index>(body_.size());
+    if (w.size() != nb_ || g_att.size() != TASK || g_gnd.size() != TASK || goal.size() != TASK ||
+        X_plan.size() != TASK || ga_offset.size() != 2 || params.size() != 8)
+      throw std::invalid_argument("FieldKernel.evaluate: wrong array sizes");
+    Eigen::Matrix<double, TASK, 1> Xq;
+    k.element_poses(q, R, p, Xq);
+    const double xi = params[0], m1 = params[1], xi_ga = params[2], m2 = params[3],
+                 D = params[4], eta = params[5], rt_n = params[6], g_rho0 = params[7];
+    // PotentialField._weights: each body's centre against the platform point
+    std::vector<double> cx(nb_, 0.0), cy(nb_, 0.0);
+    for (Eigen::Index e = 0; e < n; ++e) {
+      cx[body_[e]] += p(e, 0);
+      cy[body_[e]] += p(e, 1);
+    }
+    const double rx = Xq[0] - Xq[3], ry = Xq[1] - Xq[4];
+    const double reach = std::max(std::sqrt(rx * rx + ry * ry), 1e-3);
+    for (int b = 0; b < nb_; ++b) {
+      const double dx = cx[b] / count_[b] - Xq[3], dy = cy[b] / count_[b] - Xq[4];
+      w[b] = on_platform_[b] ? 0.0 : std::clamp(std::sqrt(dx * dx + dy * dy) / reach, 0.0, 1.0);
+    }
+    // PotentialField.place_bodies: each body moved with its point to X_plan
+    X = Xq;
+    if (has_plan) {
+      X = X_plan;
+      const double de[3] = {X[0] - Xq[0], X[1] - Xq[1], X[2] - Xq[2]};
+      const double dc[3] = {X[3] - Xq[3], X[4] - Xq[4], 0.0};
+      for (Eigen::Index e = 0; e < n; ++e) {
+        const double we = w[body_[e]];
+        for (int i = 0; i < 3; ++i) p(e, i) = p(e, i) + we * de[i] + (1.0 - we) * dc[i];
+      }
+    }
+    // PotentialField.attraction: Eq. (13)
+    double U_att = 0.0;
+    g_att.setZero();
+    U_att += attractive(X.data(), goal.data(), 3, xi, m1, g_att.data());
+    U_att += attractive(X.data() + 3, goal.data() + 3, 2, xi, m1, g_att.data() + 3);
+    bool active = false;
+    if (has_ga) {
+      const double qga[2] = {X[0] + ga_offset[0], X[1] + ga_offset[1]};
+      const double gx = qga[0] - X[3], gy = qga[1] - X[4];
+      if (std::sqrt(gx * gx + gy * gy) < D) {
+        double g[2] = {0.0, 0.0};
+        U_att += attractive(X.data() + 3, qga, 2, xi_ga, m2, g);
+        for (int i = 0; i < 2; ++i) {
+          g_att[3 + i] += g[i];
+          g_att[i] -= g[i];
+        }
+        active = true;
+      }
+    }
+    // PotentialField.ground_repulsion: Eq. (14) with the ground plane z = 0
+    Eigen::Matrix<double, TASK, 1> diff = X - goal;
+    const double rho_rt = diff.norm();
+    double U_gnd = 0.0, ground = std::numeric_limits<double>::infinity();
+    g_gnd.setZero();
+    if (g_rho0 > 0.0 && any_arm_) {
+      std::vector<double> height(nb_, std::numeric_limits<double>::infinity());
+      for (Eigen::Index e = 0; e < n; ++e) {
+        const double z = p(e, 2);
+        double d;
+        switch (kind_[e]) {
+          case 0: d = z - shape_(e, 0); break;
+          case 1: {
+            const double az = R(e, 8);
+            d = z - shape_(e, 1) * std::abs(az) - shape_(e, 0) * std::sqrt(std::max(0.0, 1.0 - az * az));
+            break;
+          }
+          case 2:
+            d = z - (std::abs(R(e, 6)) * shape_(e, 0) + std::abs(R(e, 7)) * shape_(e, 1) +
+                     std::abs(R(e, 8)) * shape_(e, 2));
+            break;
+          default: {
+            const RowMat& V = hulls_[e];
+            d = std::numeric_limits<double>::infinity();
+            for (Eigen::Index j = 0; j < V.rows(); ++j)
+              d = std::min(d, V(j, 0) * R(e, 6) + V(j, 1) * R(e, 7) + V(j, 2) * R(e, 8) + z);
+          }
+        }
+        height[body_[e]] = std::min(height[body_[e]], d);
+      }
+      double c_rt = 0.0;
+      for (int b = 0; b < nb_; ++b) {
+        if (!arm_[b]) continue;
+        ground = std::min(ground, height[b]);
+        double value, d_rho, d_rt;
+        repulsive(height[b], rho_rt, eta, g_rho0, rt_n, value, d_rho, d_rt);
+        U_gnd += value;
+        g_gnd[2] += w[b] * d_rho;
+        c_rt += d_rt;
+      }
+      if (rho_rt > 0.0 && c_rt != 0.0) g_gnd += c_rt * diff / rho_rt;
+    }
+    // wmm.collision.screen: the least lower bound of an element-obstacle distance
+    double lower = std::numeric_limits<double>::infinity();
+    for (Eigen::Index e = 0; e < n; ++e) {
+      const double px = p(e, 0), py = p(e, 1), pz = p(e, 2);
+      double best = std::numeric_limits<double>::infinity();
+      for (Eigen::Index j = 0; j < cyl_.rows(); ++j) {
+        const double radial = std::hypot(px - cyl_(j, 0), py - cyl_(j, 1)) - cyl_(j, 3);
+        const double axial = std::abs(pz - cyl_(j, 2)) - cyl_(j, 4);
+        const double out = std::hypot(std::max(radial, 0.0), std::max(axial, 0.0));
+        best = std::min(best, out + std::min(std::max(radial, axial), 0.0));
+      }
+      for (Eigen::Index j = 0; j < box_.rows(); ++j) {
+        const double d[3] = {px - box_(j, 0), py - box_(j, 1), pz - box_(j, 2)};
+        double u[3], outside = 0.0, worst = -std::numeric_limits<double>::infinity();
+        for (int i = 0; i < 3; ++i) {  // R^T d: column i of R
+          const double l = box_(j, 3 + i) * d[0] + box_(j, 6 + i) * d[1] + box_(j, 9 + i) * d[2];
+          u[i] = std::abs(l) - box_(j, 12 + i);
+          outside += std::max(u[i], 0.0) * std::max(u[i], 0.0);
+          worst = std::max(worst, u[i]);
+        }
+        best = std::min(best, std::sqrt(outside) + std::min(worst, 0.0));
+      }
+      for (Eigen::Index j = 0; j < ball_.rows(); ++j) {
+        const double dx = px - ball_(j, 0), dy = py - ball_(j, 1), dz = pz - ball_(j, 2);
+        best = std::min(best, std::sqrt(dx * dx + dy * dy + dz * dz) - ball_(j, 3));
+      }
+      lower = std::min(lower, best - radii_[e]);
+    }
+    return nb::make_tuple(U_att, active, U_gnd, ground, lower);
+  }
+
+ private:
+  // wmm.planning.potentials.attractive: 1/2 xi |d|^m, gradient -m/2 xi |d|^(m-2) d (d = tar - rob)
+  static double attractive(const double* rob, const double* tar, int dim, double xi, double m,
+                           double* grad) {
+    double d[5], rr = 0.0;
+    for (int i = 0; i < dim; ++i) {
+      d[i] = tar[i] - rob[i];
+      rr += d[i] * d[i];
+    }
+    const double r = std::sqrt(rr);
+    if (r == 0.0) return 0.0;
+    const double f = -0.5 * m * xi * std::pow(r, m - 2.0);
+    for (int i = 0; i < dim; ++i) grad[i] += f * d[i];
+    return 0.5 * xi * std::pow(r, m);
+  }
+
+  // wmm.planning.potentials.repulsive: Eq. (14) (corrected), floored at 1 mm
+  static void repulsive(double rho, double rho_rt, double eta, double rho_0, double n,
+                        double& value, double& d_rho, double& d_rt) {
+    if (rho > rho_0) {
+      value = d_rho = d_rt = 0.0;
+      return;
+    }
+    rho = std::max(rho, 1e-3);
+    const double g = 1.0 / rho - 1.0 / rho_0;
+    const double rt_n = n != 0.0 ? std::pow(rho_rt, n) : 1.0;
+    value = 0.5 * eta * g * g * rt_n;
+    d_rho = -eta * g * rt_n / (rho * rho);
+    d_rt = (n != 0.0 && rho_rt > 0.0) ? 0.5 * eta * g * g * n * std::pow(rho_rt, n - 1.0) : 0.0;
+  }
+
+  std::vector<int> body_;
+  int nb_;
+  std::vector<bool> on_platform_, arm_;
+  std::vector<int> kind_;
+  RowMat shape_;
+  std::vector<RowMat> hulls_;
+  VectorXd radii_;
+  RowMat cyl_, box_, ball_;
+  std::vector<double> count_;
+  bool any_arm_ = false;
+};
+
 NB_MODULE(wmm_accel, m) {
   m.doc() = "wmm's closed-loop stage evaluation in one compiled call (wmm.model.compiled)";
-  m.attr("__version__") = "0.1.0";
+  m.attr("__version__") = "0.2.0";
   // The Pinocchio the module was compiled against: wmm uses it only with the same version
   // (the model comes as Pinocchio's text archive).
   m.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;
@@ -617,4 +824,11 @@ NB_MODULE(wmm_accel, m) {
       .def("control", &StageKernel::control)
       .def_prop_ro("nq", &StageKernel::nq)
       .def_prop_ro("nv", &StageKernel::nv);
+  nb::class_<FieldKernel>(m, "FieldKernel")
+      .def(nb::init<const std::vector<int>&, int, const std::vector<bool>&,
+                    const std::vector<bool>&, const std::vector<int>&,
+                    const Eigen::Ref<const RowMat>&, const std::vector<RowMat>&, const VecRef&,
+                    const Eigen::Ref<const RowMat>&, const Eigen::Ref<const RowMat>&,
+                    const Eigen::Ref<const RowMat>&>())
+      .def("evaluate", &FieldKernel::evaluate);
 }

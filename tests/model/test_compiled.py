@@ -34,6 +34,9 @@ def test_an_installed_accel_serves_where_a_compiler_built_it():
     ok, why = compiled.status()
     if _installed() and shutil.which("c++") is not None:
         assert ok, why
+        assert compiled.field_kernel_class() is not None, (
+            "wmm-accel before 0.2.0: reinstall ./accel"
+        )
     if not ok:
         assert "accel" in why
 
@@ -329,6 +332,91 @@ def test_compiled_element_poses_are_the_python_ones_to_the_last_bit(any_robot, r
     monkeypatch.setenv(compiled.ENV, "1")
     with pytest.raises(ConfigurationError, match="non-finite"):
         fast.element_poses_and_task(np.full(robot.nq, np.nan))
+
+
+@needs_compiled
+def test_compiled_field_is_the_python_field(any_robot, rng, monkeypatch, tmp_path):
+    """PotentialField.evaluate with wmm-accel's FieldKernel and in Python: the same terms to
+    round-off, the same pairs; where the screen answered, the bodies' FCL placement deferred
+    and, once read, the Python path's."""
+    import trimesh
+
+    from wmm.collision import Box, Cylinder, Mesh, RobotGeometry, Scene, Sphere
+    from wmm.params import PotentialParams
+    from wmm.planning import PotentialField
+
+    robot = any_robot
+    mesh = tmp_path / "block.stl"
+    trimesh.creation.box(extents=(0.5, 0.3, 0.6)).export(mesh)
+    obstacles = [
+        Cylinder(1.5, 0.5, 0.4),
+        Cylinder(-1.8, -0.4, 0.3, height=0.8),
+        Sphere((0.3, 2.0, 0.6), 0.3),
+        Box((0.2, -1.9, 0.4), (0.6, 0.4, 0.8), yaw=0.7),
+        Mesh(str(mesh), position=(-1.2, 1.6, 0.3), yaw=-0.4),
+    ]
+    scene = Scene(obstacles)
+    geometry = RobotGeometry(robot)
+    field = PotentialField(robot, scene, geometry, PotentialParams(rho_0=0.8))
+    screened = with_pairs = 0
+    for i in range(60):
+        q = robot.random_configuration(rng, platform_box=3.0)
+        q[3:] = np.clip(q[3:], robot.arm_lower, robot.arm_upper)
+        goal = rng.uniform(-4.0, 4.0, 5)
+        goal[2] = rng.uniform(0.2, 1.2)
+        X_q = geometry.element_poses_and_task(q)[2]
+        plan = None if i % 3 == 0 else X_q + rng.normal(scale=0.05, size=5)
+        offset = None if i % 4 == 0 else rng.normal(scale=0.5, size=2)
+        rho_0 = None if i % 2 else 0.5
+        monkeypatch.setenv(compiled.ENV, "1")
+        before = scene.screened
+        a = field.evaluate(q, goal, offset, X_plan=plan, rho_0=rho_0)
+        skipped = scene.screened > before
+        fast_t = geometry.element_translations.copy()
+        if skipped:
+            screened += 1
+            assert a.distances.pairs == () and geometry._pending is not None
+            fast_placed = geometry.element_placements()  # placed where it is read
+        monkeypatch.setenv(compiled.ENV, "0")
+        b = field.evaluate(q, goal, offset, X_plan=plan, rho_0=rho_0)
+        assert_close(a.X, b.X, atol=1e-12, what="X")
+        assert_close(fast_t, geometry.element_translations, atol=1e-12, what="placement")
+        if skipped:
+            assert_close(fast_placed, geometry.element_placements(), atol=1e-12, what="FCL")
+        for name in ("U_att", "U_rep", "rho_rt", "ground_clearance"):
+            x, y = getattr(a, name), getattr(b, name)
+            assert_close(x, y, atol=1e-10 * max(1.0, abs(y)), what=name)
+        for name in ("grad_att", "grad_rep"):
+            x, y = getattr(a, name), getattr(b, name)
+            assert_close(x, y, atol=1e-10 * max(1.0, np.abs(y).max()), what=name)
+        assert a.ga_active == b.ga_active
+        assert [(p.body_index, p.obstacle_index) for p in a.distances.pairs] == [
+            (p.body_index, p.obstacle_index) for p in b.distances.pairs
+        ]
+        with_pairs += bool(b.distances.pairs)
+    assert screened >= 5 and with_pairs >= 5, (screened, with_pairs)
+
+
+@needs_compiled
+def test_compiled_arm_manipulability_is_the_python_one(any_robot, rng, monkeypatch):
+    """The planner's singularity trigger reads the arm's manipulability from the kernel's
+    kinematics: the same measure as manipulability(arm_position_jacobian) to round-off, also
+    near the singular set."""
+    from wmm.model.measures import manipulability
+
+    robot = any_robot
+    kernel = compiled.arm_kernel(robot)
+    assert kernel is compiled.arm_kernel(robot)  # one per robot
+    err, w = np.empty(1), np.empty(1)
+    for i in range(60):
+        q = robot.random_configuration(rng)
+        if i % 3 == 0:  # the arm stretched out: the paper's singular set
+            q[3:] = 0.0
+        kernel.kinematics(q.reshape(1, -1), np.zeros(3), err, w)
+        want = manipulability(robot.arm_position_jacobian(q))
+        assert_close(w[0], want, atol=1e-12 + 1e-9 * want, what="manipulability")
+    monkeypatch.setenv(compiled.ENV, "0")
+    assert compiled.arm_kernel(robot) is None
 
 
 def test_wmm_run_says_why_the_python_path_ran(tmp_path, monkeypatch, capsys):

@@ -174,13 +174,13 @@ class RobotGeometry:
         self.element_of_geometry: Mapping[int, int] = MappingProxyType(
             {id(e.geometry): k for k, e in enumerate(elements)}
         )
-        #: The elements in their own broad-phase tree, refitted by :meth:`update`;
-        #: :class:`~wmm.collision.Scene` traverses it against the obstacles' tree.
         #: wmm-accel's kernel of the element poses, built at first use (wmm.model.compiled).
         self._compiled = None
-        self.manager = fcl.DynamicAABBTreeCollisionManager()
-        self.manager.registerObjects([e.object for e in elements])
-        self.manager.setup()
+        self._manager = fcl.DynamicAABBTreeCollisionManager()
+        self._manager.registerObjects([e.object for e in elements])
+        self._manager.setup()
+        #: Poses given to :meth:`defer_element_poses`, not yet in the FCL objects.
+        self._pending: tuple[np.ndarray, np.ndarray] | None = None
         #: (nq,) read-only configuration of the current placement, or ``None``.
         self.q: np.ndarray | None = None
         self.update(robot.neutral_configuration())
@@ -217,7 +217,7 @@ class RobotGeometry:
         Raises:
             ConfigurationError: ``q`` has the wrong shape or non-finite entries.
         """
-        if self._compiled_poses() is not None:
+        if self.compiled_kernel() is not None:
             R, p, _ = self.element_poses_and_task(q)  # checks q
             self.set_element_poses(R, p)  # q is set below
         else:
@@ -236,7 +236,8 @@ class RobotGeometry:
             obj.setRotation(oMe.rotation)
             obj.setTranslation(oMe.translation)
             translations[k] = oMe.translation
-        self.manager.update()
+        self._manager.update()
+        self._pending = None
         self._translations = translations
 
     def set_body_placement(self, body: str, transform_body_to_world: np.ndarray) -> None:
@@ -253,12 +254,13 @@ class RobotGeometry:
                 f"transform_body_to_world must be a finite (4, 4) pose, got shape {pose.shape}"
             )
         oMb = pin.SE3(pose)
+        self.sync()
         for e in self.elements:
             if e.body_index == index:
                 oMe = oMb * e.origin
                 e.object.setRotation(oMe.rotation)
                 e.object.setTranslation(oMe.translation)
-        self.manager.update()
+        self._manager.update()
         self._translations = np.array([e.object.getTranslation() for e in self.elements])
         self.q = None
 
@@ -290,7 +292,7 @@ class RobotGeometry:
         Raises:
             ConfigurationError: ``q`` has the wrong shape or non-finite entries.
         """
-        fast = self._compiled_poses()
+        fast = self.compiled_kernel()
         if fast is None:
             R, p, data = self.element_poses(q)
             oMf = data.oMf
@@ -307,8 +309,10 @@ class RobotGeometry:
         fast.element_poses(q, R.reshape(n, 9), p, X)
         return R, p, X
 
-    def _compiled_poses(self):
-        """The compiled kernel of :meth:`element_poses_and_task`, or None (Python path)."""
+    def compiled_kernel(self):
+        """wmm-accel's ``StageKernel`` with this geometry's elements (the kernel of
+        :meth:`element_poses_and_task`), or ``None`` for the Python path
+        (:mod:`wmm.model.compiled`)."""
         if not compiled.status()[0]:
             return None
         if self._compiled is None:
@@ -332,9 +336,36 @@ class RobotGeometry:
         for (_, _, obj), R, p in zip(self._placements, rotations, translations, strict=True):
             obj.setRotation(R)
             obj.setTranslation(p)
-        self.manager.update()
+        self._manager.update()
+        self._pending = None
         self._translations = np.array(translations, dtype=float)
         self.q = None
+
+    def defer_element_poses(self, rotations: np.ndarray, translations: np.ndarray) -> None:
+        """:meth:`set_element_poses`, with the FCL objects placed only when something reads
+        them: :attr:`manager`, :meth:`sync`, :meth:`element_placements` or a query of
+        :class:`~wmm.collision.Scene`. :attr:`element_translations` is the new placement at
+        once. For a caller that often needs no FCL query at all (the field where the
+        collision screen answers, wmm.planning.field): python-fcl's two setters per element
+        are most of a placement's cost. Code that reads an element's ``object`` directly
+        calls :meth:`sync` first."""
+        self._pending = (rotations, translations)
+        self._translations = np.array(translations, dtype=float)
+        self.q = None
+
+    def sync(self) -> None:
+        """Place the FCL objects at the poses :meth:`defer_element_poses` was given, if any."""
+        if self._pending is not None:
+            self.set_element_poses(*self._pending)
+
+    @property
+    def manager(self) -> fcl.DynamicAABBTreeCollisionManager:
+        """The elements' broad-phase tree, refitted by :meth:`update`;
+        :class:`~wmm.collision.Scene` traverses it against the obstacles' tree (placed first
+        where :meth:`defer_element_poses` left poses pending)."""
+        if self._pending is not None:
+            self.set_element_poses(*self._pending)
+        return self._manager
 
     def place(self, q: np.ndarray, rotations: np.ndarray, translations: np.ndarray) -> None:
         """:meth:`set_element_poses` with the poses :meth:`element_poses_and_task` gave at
@@ -355,6 +386,7 @@ class RobotGeometry:
 
     def element_placements(self) -> np.ndarray:
         """(n_elements, 4, 4) current world pose ``oMe`` of each element."""
+        self.sync()
         out = np.tile(np.eye(4), (len(self.elements), 1, 1))
         for k, e in enumerate(self.elements):
             obj = e.object

@@ -197,6 +197,11 @@ class Scene:
         return f"Scene({len(self.obstacles)} obstacles)"
 
     @property
+    def bounds(self) -> ObstacleBounds:
+        """The screen's view of the obstacles (:class:`~wmm.collision.screen.ObstacleBounds`)."""
+        return self._bounds
+
+    @property
     def collision_objects(self) -> tuple[fcl.CollisionObject, ...]:
         """The obstacles' FCL objects, in :attr:`obstacles` order."""
         return self._objects
@@ -233,13 +238,17 @@ class Scene:
             geometry.element_translations, geometry.element_radii, max_distance
         ):
             self.screened += 1
-            return self._empty_report(geometry, max_distance, 0)
+            return self.empty_report(geometry, max_distance, 0)
         hits, calls = self._collect(geometry, max_distance, broad_phase)
         return self._report(geometry, hits, max_distance, calls)
 
     @staticmethod
-    def _empty_report(geometry: RobotGeometry, max_distance: float, calls: int) -> DistanceReport:
-        """The report of a query that found no pair below ``max_distance``."""
+    def empty_report(
+        geometry: RobotGeometry, max_distance: float, calls: int = 0
+    ) -> DistanceReport:
+        """The report of a query of ``geometry`` that found no pair below ``max_distance``
+        [m] after ``calls`` narrow-phase calls (what :meth:`distances` returns where the
+        screen answers)."""
         return DistanceReport(
             pairs=(),
             body_names=geometry.body_names,
@@ -265,6 +274,7 @@ class Scene:
             with latch.deferred():
                 self._manager.distance(geometry.manager, None, collector.callback)
         else:
+            geometry.sync()
             for element in geometry.elements:
                 for obj in self._objects:
                     collector.callback(obj, element.object, None)
@@ -339,7 +349,7 @@ class Scene:
         calls: int,
     ) -> DistanceReport:
         if not hits:
-            return self._empty_report(geometry, max_distance, calls)
+            return self.empty_report(geometry, max_distance, calls)
         best = self._resolve(geometry, hits)
         keys = sorted(best)
         n = len(keys)

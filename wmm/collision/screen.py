@@ -99,6 +99,24 @@ class ObstacleBounds:
                 np.array([r for _, r in balls], dtype=float),
             )
 
+    def packed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The bounds as arrays, for a compiled screen (wmm-accel's ``FieldKernel``):
+        cylinders (k, 5) ``[cx, cy, cz, r, h/2]``, boxes (k, 15) ``[c, R row-major, half
+        sizes]``, balls (k, 4) ``[c, r]``."""
+        cyl = np.zeros((0, 5))
+        if self._cyl is not None:
+            c, radius, half = self._cyl
+            cyl = np.column_stack([c, radius, half])
+        box = np.zeros((0, 15))
+        if self._box is not None:
+            c, R, half = self._box
+            box = np.column_stack([c, R.reshape(len(c), 9), half])
+        ball = np.zeros((0, 4))
+        if self._ball is not None:
+            c, radius = self._ball
+            ball = np.column_stack([c, radius])
+        return cyl, box, ball
+
     def lower_bound(self, points: np.ndarray) -> np.ndarray:
         """(...,) the least over the obstacles of the signed distance from each point
         ``points`` (..., 3) [m] (``inf`` without obstacles)."""

@@ -37,11 +37,12 @@ from __future__ import annotations
 
 import logging
 import os
+import weakref
 from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["ENV", "advance_filter", "build", "status"]
+__all__ = ["ENV", "advance_filter", "arm_kernel", "build", "field_kernel_class", "status"]
 
 log = logging.getLogger(__name__)
 
@@ -97,6 +98,34 @@ def advance_filter():
     if not status()[0]:
         return None
     return _module()[0].advance_filter
+
+
+def field_kernel_class():
+    """``wmm_accel.FieldKernel`` (the potential field's terms around its FCL queries:
+    :meth:`PotentialField.evaluate <wmm.planning.PotentialField.evaluate>`), or ``None`` for
+    the Python path (also with a wmm-accel older than 0.2.0, which has none)."""
+    if not status()[0]:
+        return None
+    return getattr(_module()[0], "FieldKernel", None)
+
+
+#: The kernel of each robot for the arm's kinematics (``kinematics``, ``repair``).
+_ARM_KERNELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def arm_kernel(robot):
+    """A ``StageKernel`` for ``robot`` with its arm columns set, shared by the callers of
+    ``kinematics`` and ``repair`` (the GA's candidates, :class:`PlacementProblem
+    <wmm.redundancy.problem.PlacementProblem>`; the planner's singularity trigger), or
+    ``None`` for the Python path."""
+    if not status()[0]:
+        return None
+    k = _ARM_KERNELS.get(robot)
+    if k is None:
+        k = build(robot)
+        k.set_arm_columns([int(i) for i in robot.indices.arm_idx_v])
+        _ARM_KERNELS[robot] = k
+    return k
 
 
 def build(robot):

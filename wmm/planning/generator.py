@@ -73,6 +73,8 @@ from .field import FieldEvaluation, PotentialField
 from .limits import GuardResult, LimitGuard
 from .potentials import vector_length
 
+_ORIGIN = np.zeros(3)
+
 __all__ = [
     "GAEvent",
     "PathGenerator",
@@ -505,7 +507,7 @@ class PathGenerator:
         rate (``v``), or the joint guard predicts it within ``limit_zone`` at the
         planner's point: before the limit. (``guide: none`` is the paper's trigger.)
         """
-        if manipulability(self.robot.arm_position_jacobian(q)) < self.params.ga_trigger:
+        if self._arm_manipulability(q) < self.params.ga_trigger:
             return "singularity"
         robot, margin = self.robot, 0.5 * self.joint_margin
         arm = q[3:]
@@ -518,6 +520,18 @@ class PathGenerator:
         if np.any(near & ~robot.arm_continuous):
             return "joint limit"
         return None
+
+    def _arm_manipulability(self, q: np.ndarray) -> float:
+        """The arm's manipulability at ``q`` (the trigger's measure): wmm-accel's kinematics
+        where it serves (the product of the arm Jacobian's singular values, the same to
+        round-off), else :func:`~wmm.model.measures.manipulability` of
+        :meth:`Robot.arm_position_jacobian <wmm.Robot.arm_position_jacobian>`."""
+        kernel = compiled.arm_kernel(self.robot)
+        if kernel is None:
+            return manipulability(self.robot.arm_position_jacobian(q))
+        err, w = np.empty(1), np.empty(1)
+        kernel.kinematics(np.asarray(q, dtype=float).reshape(1, -1), _ORIGIN, err, w)
+        return float(w[0])
 
     def temporary_offset(self, X: np.ndarray) -> np.ndarray | None:
         """(2,) delta of ``q_GA = z_e,xy + delta`` at the task position ``X`` (or None).

@@ -60,7 +60,6 @@ clearances one batched FCL query.
 
 from __future__ import annotations
 
-import weakref
 from collections.abc import Callable
 
 import numpy as np
@@ -85,22 +84,11 @@ def wrap_angle(a: np.ndarray) -> np.ndarray:
     return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
 
 
-#: The compiled kernel of each robot for the per-candidate evaluations (wmm.model.compiled).
-_KERNELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
 def _compiled_kernel(robot: Robot):
     """wmm_accel's kernel for :meth:`PlacementProblem.kinematics` and
     :class:`PlacementRepair` (the same numbers to round-off), or ``None`` for the Python
-    path (not installed, or ``WMM_COMPILED=0``)."""
-    if not compiled.status()[0]:
-        return None
-    k = _KERNELS.get(robot)
-    if k is None:
-        k = compiled.build(robot)
-        k.set_arm_columns([int(i) for i in robot.indices.arm_idx_v])
-        _KERNELS[robot] = k
-    return k
+    path (not installed, or ``WMM_COMPILED=0``): :func:`wmm.model.compiled.arm_kernel`."""
+    return compiled.arm_kernel(robot)
 
 
 class PlacementProblem(Problem):

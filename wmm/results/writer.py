@@ -98,11 +98,21 @@ def write_trajectory_csv(
             traj.energy,
         ]
     )
+    fmt = "{:.9g}".format
+    finite = np.isfinite(cols).all(axis=1)
     with path.open("w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
         w.writerow(header)
-        for row in cols:  # non-finite values (no obstacles, no arm bodies): empty cells
-            w.writerow([f"{x:.9g}" if math.isfinite(x) else "" for x in row])
+        # What csv.writer writes for these cells (numbers need no quoting), a row at a time:
+        # non-finite values (no obstacles, no arm bodies) are empty cells.
+        f.write(
+            "".join(
+                ",".join(map(fmt, row)) + "\r\n"
+                if ok
+                else ",".join(fmt(x) if math.isfinite(x) else "" for x in row) + "\r\n"
+                for row, ok in zip(cols.tolist(), finite.tolist(), strict=True)
+            )
+        )
 
 
 def read_trajectory_csv(path: str | Path) -> dict[str, np.ndarray]:
