@@ -214,6 +214,7 @@ class Scene:
         max_distance: float,
         *,
         broad_phase: bool = True,
+        screen: bool = True,
     ) -> DistanceReport:
         """Every body-obstacle pair closer than ``max_distance`` at ``q``.
 
@@ -226,6 +227,8 @@ class Scene:
                 obstacles whose bounding boxes are farther away.
             broad_phase: ``False`` computes every element-obstacle pair (the
                 brute-force reference the tests compare against).
+            screen: ``False`` skips the screen (module docstring) for a caller that has
+                just screened this placement itself (the compiled field).
 
         Returns:
             The :class:`DistanceReport`; pairs in collision have
@@ -234,8 +237,10 @@ class Scene:
         max_distance = _check_max_distance(max_distance)
         if q is not None:
             geometry.update(q)
-        if broad_phase and self._clear_of(
-            geometry.element_translations, geometry.element_radii, max_distance
+        if (
+            broad_phase
+            and screen
+            and self._clear_of(geometry.element_translations, geometry.element_radii, max_distance)
         ):
             self.screened += 1
             return self.empty_report(geometry, max_distance, 0)

@@ -261,8 +261,17 @@ class PotentialField:
             if q is None:
                 raise PlanningError("repulsion() needs q or the attachment weights")
             weights = self.attachment_weights(q)  # also places the bodies at q
-        w = weights
-        report = self.scene.distances(self.geometry, None, rho_0)
+        return self._repulsion_terms(
+            self.scene.distances(self.geometry, None, rho_0), X, goal, weights
+        )
+
+    def _repulsion_terms(
+        self, report: DistanceReport, X: np.ndarray, goal: np.ndarray, w: np.ndarray
+    ) -> tuple[float, np.ndarray, DistanceReport, float]:
+        """Eq. (14) summed over the pairs of ``report`` (its ``max_distance`` is rho_0):
+        :meth:`repulsion`'s result."""
+        p = self.params
+        rho_0 = report.max_distance
         diff = X - goal
         rho_rt = vector_length(diff)
         grad = np.zeros(TASK_DIM)
@@ -404,7 +413,8 @@ class PotentialField:
             U_rep, g_rep, rho_rt = 0.0, np.zeros(TASK_DIM), vector_length(X - goal)
         else:
             geom.set_element_poses(R, t)
-            U_rep, g_rep, report, rho_rt = self.repulsion(None, X, goal, w, rho)
+            report = scene.distances(geom, None, rho, screen=False)  # screened above
+            U_rep, g_rep, report, rho_rt = self._repulsion_terms(report, X, goal, w)
         return X, U_att, g_att, active, U_rep, g_rep, report, rho_rt, U_gnd, g_gnd, ground
 
     def potential(

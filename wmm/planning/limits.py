@@ -48,7 +48,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-import qpsolvers
 
 from ..model.measures import manipulability
 from ..model.robot import Robot
@@ -220,6 +219,8 @@ def _nearest(u: np.ndarray, G: np.ndarray, h: np.ndarray) -> np.ndarray | None:
     G, h = G[keep] / scale[keep, None], h[keep] / scale[keep]
     if len(G) == 0:
         return u
+    import qpsolvers  # where a QP is solved: 43 ms of import (and scipy.sparse) a run without
+
     return qpsolvers.solve_qp(
         np.eye(TASK_DIM), -np.asarray(u, dtype=float), G, h, solver="quadprog"
     )
