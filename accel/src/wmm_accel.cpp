@@ -185,6 +185,19 @@ class StageKernel {
     X.tail<2>() = data_.oMf[pc_].translation().head<2>();
   }
 
+  // element_poses at every row of Q (N, nq): rotations into R (N n, 9), translations into
+  // p (N n, 3), rows i n .. i n + n - 1 for Q's row i (the GA's batched clearances).
+  void element_poses_rows(const Eigen::Ref<const RowMat>& Q, Eigen::Ref<RowMat> R,
+                          Eigen::Ref<RowMat> p) {
+    const Eigen::Index n = static_cast<Eigen::Index>(el_frames_.size());
+    if (Q.cols() != nq_ || R.rows() != Q.rows() * n || R.cols() != 9 || p.rows() != Q.rows() * n ||
+        p.cols() != 3)
+      throw std::invalid_argument("element_poses_rows: Q (N, nq), R (N n, 9), p (N n, 3)");
+    Eigen::Matrix<double, TASK, 1> X;
+    for (Eigen::Index i = 0; i < Q.rows(); ++i)
+      element_poses(Q.row(i).transpose(), R.middleRows(i * n, n), p.middleRows(i * n, n), X);
+  }
+
   // ---- the genetic algorithm's evaluations (wmm.redundancy.problem)
 
   // The arm joints' columns in Pinocchio's v (Robot.indices.arm_idx_v), for J_arm.
@@ -815,6 +828,7 @@ NB_MODULE(wmm_accel, m) {
       .def("set_arm_columns", &StageKernel::set_arm_columns)
       .def("set_elements", &StageKernel::set_elements)
       .def("element_poses", &StageKernel::element_poses)
+      .def("element_poses_rows", &StageKernel::element_poses_rows)
       .def("kinematics", &StageKernel::kinematics)
       .def("repair", &StageKernel::repair)
       .def("terms", &StageKernel::terms)

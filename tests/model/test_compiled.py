@@ -332,6 +332,19 @@ def test_compiled_element_poses_are_the_python_ones_to_the_last_bit(any_robot, r
     monkeypatch.setenv(compiled.ENV, "1")
     with pytest.raises(ConfigurationError, match="non-finite"):
         fast.element_poses_and_task(np.full(robot.nq, np.nan))
+    # All rows in one call (the GA's clearances): the same bits as row by row.
+    Q = np.array([robot.random_configuration(rng) for _ in range(7)])
+    R, p = fast.element_poses_rows(Q)
+    for i, q in enumerate(Q):
+        R_i, p_i, _ = fast.element_poses_and_task(q)
+        assert np.array_equal(R[i], R_i) and np.array_equal(p[i], p_i)
+    monkeypatch.setenv(compiled.ENV, "0")
+    R_py, p_py = slow.element_poses_rows(Q)
+    assert np.array_equal(R, R_py) and np.array_equal(p, p_py)
+    monkeypatch.setenv(compiled.ENV, "1")
+    Q[3, 1] = np.inf
+    with pytest.raises(ConfigurationError, match="row 3 of Q"):
+        fast.element_poses_rows(Q)
 
 
 @needs_compiled

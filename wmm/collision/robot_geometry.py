@@ -309,6 +309,32 @@ class RobotGeometry:
         fast.element_poses(q, R.reshape(n, 9), p, X)
         return R, p, X
 
+    def element_poses_rows(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`element_poses_and_task` at every row of ``Q`` (N, nq), without the task
+        positions: ``(rotations (N, n, 3, 3), translations (N, n, 3))``; with wmm-accel one
+        compiled call for all rows (the same numbers as row by row).
+
+        Raises:
+            ConfigurationError: a row has the wrong length or non-finite entries.
+        """
+        Q = np.asarray(Q, dtype=float)
+        n = len(self._placements)
+        fast = self.compiled_kernel()
+        if fast is None or Q.ndim != 2:
+            rows = [self.element_poses_and_task(q) for q in Q]  # checks each row
+            R = np.array([r for r, _, _ in rows]).reshape(len(Q), n, 3, 3)
+            return R, np.array([p for _, p, _ in rows]).reshape(len(Q), n, 3)
+        if Q.shape[1] != self.robot.nq or not np.isfinite(Q).all():
+            bad = next(
+                i
+                for i, q in enumerate(Q)
+                if q.shape != (self.robot.nq,) or not np.isfinite(q).all()
+            )
+            self.robot.check_q(Q[bad], f"row {bad} of Q")  # raises, naming it
+        R, p = np.empty((len(Q), n, 3, 3)), np.empty((len(Q), n, 3))
+        fast.element_poses_rows(np.ascontiguousarray(Q), R.reshape(-1, 9), p.reshape(-1, 3))
+        return R, p
+
     def compiled_kernel(self):
         """wmm-accel's ``StageKernel`` with this geometry's elements (the kernel of
         :meth:`element_poses_and_task`), or ``None`` for the Python path

@@ -478,15 +478,13 @@ class Scene:
                 out[i] = clearance(geometry, max_distance)
             return out
         # The poses of every row, one screen over all of them, FCL for the rows it leaves.
-        poses = [geometry.element_poses_and_task(q) for q in Q]  # checks each row
-        clear = self._clear_of(
-            np.array([p for _, p, _ in poses]), geometry.element_radii, max_distance
-        )
+        R, t = geometry.element_poses_rows(Q)  # checks each row
+        clear = self._clear_of(t, geometry.element_radii, max_distance)
         self.screened += int(clear.sum())
         out[clear] = max_distance
         for i in np.flatnonzero(~clear):
-            geometry.place(Q[i], poses[i][0], poses[i][1])
+            geometry.place(Q[i], R[i], t[i])
             out[i] = self._clearance(geometry, max_distance)
         if clear[-1]:  # leave the geometry placed at the last row, as a query at it does
-            geometry.place(Q[-1], poses[-1][0], poses[-1][1])
+            geometry.place(Q[-1], R[-1], t[-1])
         return out
