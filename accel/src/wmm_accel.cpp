@@ -701,30 +701,8 @@ class FieldKernel {
     double U_gnd = 0.0, ground = std::numeric_limits<double>::infinity();
     g_gnd.setZero();
     if (g_rho0 > 0.0 && any_arm_) {
-      std::vector<double> height(nb_, std::numeric_limits<double>::infinity());
-      for (Eigen::Index e = 0; e < n; ++e) {
-        const double z = p(e, 2);
-        double d;
-        switch (kind_[e]) {
-          case 0: d = z - shape_(e, 0); break;
-          case 1: {
-            const double az = R(e, 8);
-            d = z - shape_(e, 1) * std::abs(az) - shape_(e, 0) * std::sqrt(std::max(0.0, 1.0 - az * az));
-            break;
-          }
-          case 2:
-            d = z - (std::abs(R(e, 6)) * shape_(e, 0) + std::abs(R(e, 7)) * shape_(e, 1) +
-                     std::abs(R(e, 8)) * shape_(e, 2));
-            break;
-          default: {
-            const RowMat& V = hulls_[e];
-            d = std::numeric_limits<double>::infinity();
-            for (Eigen::Index j = 0; j < V.rows(); ++j)
-              d = std::min(d, V(j, 0) * R(e, 6) + V(j, 1) * R(e, 7) + V(j, 2) * R(e, 8) + z);
-          }
-        }
-        height[body_[e]] = std::min(height[body_[e]], d);
-      }
+      std::vector<double> height;
+      heights(R, p, height);
       double c_rt = 0.0;
       for (int b = 0; b < nb_; ++b) {
         if (!arm_[b]) continue;
@@ -768,7 +746,57 @@ class FieldKernel {
     return nb::make_tuple(U_att, active, U_gnd, ground, lower);
   }
 
+  // wmm.collision.ground_clearances: the least ground height of the bodies `bodies`
+  // (n_bodies,) at every row of Q (N, nq) into out (N,) (inf where none is selected).
+  void ground_rows(StageKernel& k, const Eigen::Ref<const RowMat>& Q,
+                   const std::vector<bool>& bodies, Eigen::Ref<VectorXd> out) {
+    const Eigen::Index n = static_cast<Eigen::Index>(body_.size());
+    if (out.size() != Q.rows() || bodies.size() != static_cast<size_t>(nb_))
+      throw std::invalid_argument("ground_rows: Q (N, nq), bodies (n_bodies,), out (N,)");
+    RowMat R(n, 9), p(n, 3);
+    Eigen::Matrix<double, TASK, 1> X;
+    std::vector<double> height;
+    for (Eigen::Index i = 0; i < Q.rows(); ++i) {
+      k.element_poses(Q.row(i).transpose(), R, p, X);
+      heights(R, p, height);
+      double least = std::numeric_limits<double>::infinity();
+      for (int b = 0; b < nb_; ++b)
+        if (bodies[b]) least = std::min(least, height[b]);
+      out[i] = least;
+    }
+  }
+
  private:
+  // wmm.collision.ground_heights: each body's lowest point above z = 0 for the element
+  // poses R (n, 9) and p (n, 3), into height (n_bodies,).
+  template <class RM, class PM>
+  void heights(const RM& R, const PM& p, std::vector<double>& height) const {
+    height.assign(nb_, std::numeric_limits<double>::infinity());
+    for (Eigen::Index e = 0; e < static_cast<Eigen::Index>(body_.size()); ++e) {
+      const double z = p(e, 2);
+      double d;
+      switch (kind_[e]) {
+        case 0: d = z - shape_(e, 0); break;
+        case 1: {
+          const double az = R(e, 8);
+          d = z - shape_(e, 1) * std::abs(az) - shape_(e, 0) * std::sqrt(std::max(0.0, 1.0 - az * az));
+          break;
+        }
+        case 2:
+          d = z - (std::abs(R(e, 6)) * shape_(e, 0) + std::abs(R(e, 7)) * shape_(e, 1) +
+                   std::abs(R(e, 8)) * shape_(e, 2));
+          break;
+        default: {
+          const RowMat& V = hulls_[e];
+          d = std::numeric_limits<double>::infinity();
+          for (Eigen::Index j = 0; j < V.rows(); ++j)
+            d = std::min(d, V(j, 0) * R(e, 6) + V(j, 1) * R(e, 7) + V(j, 2) * R(e, 8) + z);
+        }
+      }
+      height[body_[e]] = std::min(height[body_[e]], d);
+    }
+  }
+
   // wmm.planning.potentials.attractive: 1/2 xi |d|^m, gradient -m/2 xi |d|^(m-2) d (d = tar - rob)
   static double attractive(const double* rob, const double* tar, int dim, double xi, double m,
                            double* grad) {
@@ -844,5 +872,6 @@ NB_MODULE(wmm_accel, m) {
                     const Eigen::Ref<const RowMat>&, const std::vector<RowMat>&, const VecRef&,
                     const Eigen::Ref<const RowMat>&, const Eigen::Ref<const RowMat>&,
                     const Eigen::Ref<const RowMat>&>())
-      .def("evaluate", &FieldKernel::evaluate);
+      .def("evaluate", &FieldKernel::evaluate)
+      .def("ground_rows", &FieldKernel::ground_rows);
 }

@@ -411,6 +411,31 @@ def test_compiled_field_is_the_python_field(any_robot, rng, monkeypatch, tmp_pat
 
 
 @needs_compiled
+def test_compiled_ground_clearances_are_the_python_ones(any_robot, rng, monkeypatch):
+    """The clearances' ground model at every sample in one compiled call: the Python
+    path's numbers (to round-off), for the default bodies and a chosen set; a bad row is
+    named as the Python path names it."""
+    from wmm.collision import RobotGeometry, ground_clearances
+    from wmm.errors import ConfigurationError
+
+    robot = any_robot
+    geometry = RobotGeometry(robot)
+    Q = np.array([robot.random_configuration(rng) for _ in range(40)])
+    some = np.zeros(geometry.n_bodies, dtype=bool)
+    some[-2:] = True
+    for bodies in (None, some):
+        monkeypatch.setenv(compiled.ENV, "1")
+        fast = ground_clearances(geometry, Q, bodies)
+        monkeypatch.setenv(compiled.ENV, "0")
+        slow = ground_clearances(geometry, Q, bodies)
+        assert_close(fast, slow, atol=1e-12, what="ground clearance")
+    monkeypatch.setenv(compiled.ENV, "1")
+    Q[5, 0] = np.nan
+    with pytest.raises(ConfigurationError, match="non-finite"):
+        ground_clearances(geometry, Q)
+
+
+@needs_compiled
 def test_compiled_arm_manipulability_is_the_python_one(any_robot, rng, monkeypatch):
     """The planner's singularity trigger reads the arm's manipulability from the kernel's
     kinematics: the same measure as manipulability(arm_position_jacobian) to round-off, also

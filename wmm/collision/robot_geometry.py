@@ -335,6 +335,38 @@ class RobotGeometry:
         fast.element_poses_rows(np.ascontiguousarray(Q), R.reshape(-1, 9), p.reshape(-1, 3))
         return R, p
 
+    def field_kernel(self, cls, on_platform, arm, obstacles):
+        """A ``wmm_accel.FieldKernel`` (``cls``) for these elements: the bodies with weight 0
+        ``on_platform`` and those the ground repels ``arm`` (n_bodies,) bools, and the
+        screen's obstacles ``(cylinders, boxes, balls)`` of
+        :meth:`ObstacleBounds.packed <wmm.collision.screen.ObstacleBounds.packed>`."""
+        codes = {"sphere": 0, "cylinder": 1, "box": 2, "convex": 3}
+        shape = np.zeros((len(self.elements), 3))
+        hulls = []
+        for k, e in enumerate(self.elements):
+            if e.kind == "sphere":
+                shape[k, 0] = e.size[0]
+            elif e.kind == "cylinder":
+                shape[k, :2] = e.size[0], 0.5 * e.size[1]
+            elif e.kind == "box":
+                shape[k] = 0.5 * np.asarray(e.size, dtype=float)
+            verts = e.hull.vertices if e.kind == "convex" else np.zeros((0, 3))
+            hulls.append(np.ascontiguousarray(verts, dtype=float))
+        cyl, box, ball = (np.ascontiguousarray(a, dtype=float) for a in obstacles)
+        return cls(
+            [int(b) for b in self.body_of_element],
+            int(self.n_bodies),
+            [bool(b) for b in on_platform],
+            [bool(b) for b in arm],
+            [codes[e.kind] for e in self.elements],
+            shape,
+            hulls,
+            np.asarray(self.element_radii, dtype=float),
+            cyl,
+            box,
+            ball,
+        )
+
     def compiled_kernel(self):
         """wmm-accel's ``StageKernel`` with this geometry's elements (the kernel of
         :meth:`element_poses_and_task`), or ``None`` for the Python path

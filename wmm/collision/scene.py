@@ -471,15 +471,12 @@ class Scene:
         out = np.empty(len(Q))
         if len(Q) == 0:
             return out
-        if not math.isfinite(max_distance) and self.obstacles:  # the screen cannot answer
-            update, clearance = geometry.update, self._clearance
-            for i, q in enumerate(Q):
-                update(q)
-                out[i] = clearance(geometry, max_distance)
-            return out
         # The poses of every row, one screen over all of them, FCL for the rows it leaves.
         R, t = geometry.element_poses_rows(Q)  # checks each row
-        clear = self._clear_of(t, geometry.element_radii, max_distance)
+        if not math.isfinite(max_distance) and self.obstacles:  # the screen cannot answer
+            clear = np.zeros(len(Q), dtype=bool)
+        else:
+            clear = self._clear_of(t, geometry.element_radii, max_distance)
         self.screened += int(clear.sum())
         out[clear] = max_distance
         for i in np.flatnonzero(~clear):

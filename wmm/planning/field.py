@@ -159,32 +159,8 @@ class PotentialField:
         if stage is None:
             return None
         if self._kernel is None:
-            geom = self.geometry
-            codes = {"sphere": 0, "cylinder": 1, "box": 2, "convex": 3}
-            shape = np.zeros((len(geom.elements), 3))
-            hulls = []
-            for k, e in enumerate(geom.elements):
-                if e.kind == "sphere":
-                    shape[k, 0] = e.size[0]
-                elif e.kind == "cylinder":
-                    shape[k, :2] = e.size[0], 0.5 * e.size[1]
-                elif e.kind == "box":
-                    shape[k] = 0.5 * np.asarray(e.size, dtype=float)
-                verts = e.hull.vertices if e.kind == "convex" else np.zeros((0, 3))
-                hulls.append(np.ascontiguousarray(verts, dtype=float))
-            cyl, box, ball = self.scene.bounds.packed()
-            self._kernel = cls(
-                [int(b) for b in geom.body_of_element],
-                int(geom.n_bodies),
-                [bool(b) for b in self._on_platform],
-                [bool(b) for b in self._arm_bodies],
-                [codes[e.kind] for e in geom.elements],
-                shape,
-                hulls,
-                np.asarray(geom.element_radii, dtype=float),
-                np.ascontiguousarray(cyl),
-                np.ascontiguousarray(box),
-                np.ascontiguousarray(ball),
+            self._kernel = self.geometry.field_kernel(
+                cls, self._on_platform, self._arm_bodies, self.scene.bounds.packed()
             )
             p = self.params
             self._kernel_params = np.array(
