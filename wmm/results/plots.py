@@ -305,7 +305,9 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
         if layout != "3d":
             margins["left"] = _left_margin(fig, fig.axes[0], margins["left"])
         fig.subplots_adjust(**margins)
-        fig.savefig(p, dpi=110)
+        # zlib level 1: the same pixels (PNG is lossless), 7 % larger files, a sixth of the
+        # plots' time less than the default level 6 (issue 13)
+        fig.savefig(p, dpi=110, pil_kwargs={"compress_level": 1})
         plt.close(fig)
         paths.append(p)
 
