@@ -56,6 +56,20 @@ using MatRef = Eigen::Ref<const MatrixXd>;
 
 constexpr int TASK = 5;
 
+// An Eigen result handed to Python without a copy: moved to the heap, owned by a capsule
+// (nanobind's default copies it through numpy.copy, a Python call per array).
+inline nb::ndarray<nb::numpy, double> owned(VectorXd&& v) {
+  auto* p = new VectorXd(std::move(v));
+  nb::capsule owner(p, [](void* x) noexcept { delete static_cast<VectorXd*>(x); });
+  return nb::ndarray<nb::numpy, double>(p->data(), {static_cast<size_t>(p->size())}, owner);
+}
+inline nb::ndarray<nb::numpy, double> owned(RowMat&& m) {
+  auto* p = new RowMat(std::move(m));
+  nb::capsule owner(p, [](void* x) noexcept { delete static_cast<RowMat*>(x); });
+  return nb::ndarray<nb::numpy, double>(
+      p->data(), {static_cast<size_t>(p->rows()), static_cast<size_t>(p->cols())}, owner);
+}
+
 class StageKernel {
  public:
   StageKernel(const std::string& model_text, const MatRef& H, int ee_frame, int pc_frame,
@@ -172,6 +186,7 @@ class StageKernel {
     if (q.size() != nq_ || R.rows() != n || R.cols() != 9 || p.rows() != n || p.cols() != 3 ||
         X.size() != TASK)
       throw std::invalid_argument("element_poses: q (nq,), R (n, 9), p (n, 3), X (5,)");
+    terms_valid_ = false;  // data_ now holds another configuration's kinematics
     fill_q(q, nullptr);
     pinocchio::framesForwardKinematics(model_, data_, qf_);
     for (Eigen::Index k = 0; k < n; ++k) {
@@ -270,8 +285,8 @@ class StageKernel {
     const pinocchio::Motion vel =
         pinocchio::getFrameVelocity(model_, data_, pc_, pinocchio::LOCAL_WORLD_ALIGNED);
     tw << vel.linear()[0], vel.linear()[1], vel.angular()[2];
-    return nb::make_tuple(VectorXd(X_), RowMat(J_), VectorXd(drift_), RowMat(M_),
-                          VectorXd(h_), VectorXd(tw));
+    return nb::make_tuple(owned(VectorXd(X_)), owned(RowMat(J_)), owned(VectorXd(drift_)),
+                          owned(RowMat(M_)), owned(VectorXd(h_)), owned(VectorXd(tw)));
   }
 
   // The closed loop's rate at y = [q, wheel angles, v] with the reference held ``s``
@@ -320,8 +335,9 @@ class StageKernel {
     if (!law(q, v, Xd, Xd_dot, Xd_ddot, 0.0, true, X_dot, e, e_dot, v_dot_c, t, saturated))
       return nb::none();
     if (!plant(q, v, t, yd)) return nb::none();
-    return nb::make_tuple(t, VectorXd(X_dot), VectorXd(e), VectorXd(e_dot), v_dot_c, sigma_min,
-                          manip, saturated);
+    return nb::make_tuple(owned(std::move(t)), owned(VectorXd(X_dot)), owned(VectorXd(e)),
+                          owned(VectorXd(e_dot)), owned(std::move(v_dot_c)), sigma_min, manip,
+                          saturated);
   }
 
  private:
@@ -415,6 +431,12 @@ class StageKernel {
 
   template <class Q, class V>
   void compute_terms(const Q& q, const V& v, const double* w) {
+    // The same state as the last call (a step's last stage, then the step end's control):
+    // the same terms, kept.
+    if (terms_valid_ && (q.array() == cq_.array()).all() && (v.array() == cv_.array()).all() &&
+        w[0] == cw_[0] && w[1] == cw_[1])
+      return;
+    terms_valid_ = false;
     fill_q(q, w);
     vf_.noalias() = H_ * v;
     pinocchio::computeAllTerms(model_, data_, qf_, vf_);
@@ -436,6 +458,11 @@ class StageKernel {
         pinocchio::getFrameClassicalAcceleration(model_, data_, ee_, lwa).linear();
     drift_.tail<2>() =
         pinocchio::getFrameClassicalAcceleration(model_, data_, pc_, lwa).linear().head<2>();
+    cq_ = q;
+    cv_ = v;
+    cw_[0] = w[0];
+    cw_[1] = w[1];
+    terms_valid_ = true;
   }
 
   void check_ga(Eigen::Index cols) const {
@@ -446,6 +473,7 @@ class StageKernel {
   // RobotKernel.ee_point: the end-effector position and the arm's position Jacobian.
   template <class Q>
   void ee_point(const Q& q, Eigen::Vector3d& p, MatrixXd& Ja) {
+    terms_valid_ = false;  // data_ now holds another configuration's kinematics
     fill_q(q, nullptr);
     pinocchio::computeJointJacobians(model_, data_, qf_);
     p = pinocchio::updateFramePlacement(model_, data_, ee_).translation();
@@ -540,6 +568,10 @@ class StageKernel {
 
   pinocchio::Model model_;
   pinocchio::Data data_;
+  // compute_terms' last state, whose terms are in X_, J_, drift_, M_, h_ and data_
+  bool terms_valid_ = false;
+  VectorXd cq_, cv_;
+  double cw_[2] = {0.0, 0.0};
   MatrixXd H_, Ht_;
   int ee_, pc_, root_iq_;
   double pcx_, pcy_;

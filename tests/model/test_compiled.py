@@ -411,6 +411,38 @@ def test_compiled_field_is_the_python_field(any_robot, rng, monkeypatch, tmp_pat
 
 
 @needs_compiled
+def test_the_kernels_kept_terms_are_those_of_its_last_state(paper_robot, rng):
+    """The kernel keeps the terms of its last state (a step's last stage, then the step
+    end's control at the same y): asked again at that state it gives the same terms, and
+    after another state or another configuration's kinematics (the element poses) it
+    computes them anew."""
+    from wmm.collision import RobotGeometry
+
+    robot = paper_robot
+    geometry = RobotGeometry(robot)
+    kernel = compiled.build(robot)
+    origins = np.tile(np.eye(4).ravel(), (len(geometry.elements), 1))
+    kernel.set_elements(
+        [int(e.frame_id) for e in geometry.elements], origins, [True] * len(origins)
+    )
+    states = [next(_states(robot, rng, 1)) for _ in range(3)]
+    nq = robot.nq
+
+    def terms(y):
+        return kernel.terms(y[:nq], y[nq + 2 :], y[nq : nq + 2])
+
+    first = terms(states[0])
+    for other in (lambda: terms(states[1]),
+                  lambda: kernel.element_poses(states[2][:nq], np.empty((len(origins), 9)),
+                                               np.empty((len(origins), 3)), np.empty(5))):  # fmt: skip
+        other()
+        again = terms(states[0])
+        for a, b in zip(first, again, strict=True):
+            assert np.array_equal(a, b)
+    assert all(np.array_equal(a, b) for a, b in zip(first, terms(states[0]), strict=True))
+
+
+@needs_compiled
 def test_compiled_ground_clearances_are_the_python_ones(any_robot, rng, monkeypatch):
     """The clearances' ground model at every sample in one compiled call: the Python
     path's numbers (to round-off), for the default bodies and a chosen set; a bad row is

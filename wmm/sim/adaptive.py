@@ -216,14 +216,17 @@ def run_adaptive(
             tau,
         )
 
-    def control(t, y_s, ref_s, terms=None):
-        """``(terms, output, rate)`` at a sample or step end, with the controller's logging."""
+    def control(t, y_s, ref_s, terms=None, keep_terms=True):
+        """``(terms, output, rate)`` at a sample or step end, with the controller's logging
+        (``keep_terms=False``: the caller has the terms at ``y_s`` and does not read the
+        returned ones, which the compiled path then does not copy out)."""
         if fast is not None:  # compute() compiled where it is undamped and holds no joint
             yd = np.empty(n_y)
             r = fast.control(y_s, ref_s.X_d, ref_s.Xd_dot, ref_s.Xd_ddot, yd)
             if r is not None:
                 stats.evaluations += terms is None  # counted as the Python path counts
-                terms = TaskTerms(*fast.last_terms())
+                if keep_terms or terms is None:
+                    terms = TaskTerms(*fast.last_terms())
                 return terms, ctrl.output_from_compiled(terms.X, r, t), yd
         q, w, v = y_s[:iw], y_s[iw:iv], y_s[iv:]
         if terms is None:
@@ -401,6 +404,6 @@ def run_adaptive(
             out, k1 = end
         else:
             ref_t = _held(sample, t - t_sample)
-            _, out, k1 = control(t, y, ref_t, terms_new)
+            _, out, k1 = control(t, y, ref_t, terms_new, keep_terms=False)
             check(t, y, out, ref_t, terms_new)
         h *= min(_MAX_FACTOR, _SAFETY * err**_EXPONENT) if err > 0.0 else _MAX_FACTOR
