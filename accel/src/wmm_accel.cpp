@@ -389,6 +389,38 @@ class StageKernel {
  public:
 
   // The plant's rate for a torque held over the step (the integrator's fallback).
+  // The stages 1-6 of one Dormand-Prince 5(4) step of size h from (t, y), K (7, n_y) with
+  // K[0] the rate at y (wmm.sim.adaptive's loop): stage i at y + h sum_{j<i} A[i, j] K[j]
+  // and at the reference held (t + C[i] h) - t_sample past the sample (X_d, Xd_dot,
+  // Xd_ddot), or with the torque tau_hold (held); the seventh at y_new, its torque into
+  // tau. A (7, 7) and C (7,) the tableau (wmm.sim.dormand_prince). Returns the number of
+  // stages done: 7, or i where stage i is to be evaluated by the Python path (rows < i of
+  // K are the stages done).
+  int dp_step(const VecRef& y, double h, Eigen::Ref<RowMat> K, const Eigen::Ref<const RowMat>& A,
+              const VecRef& C, double t, double t_sample, const VecRef& Xd,
+              const VecRef& Xd_dot, const VecRef& Xd_ddot, bool held, const VecRef& tau_hold,
+              Eigen::Ref<VectorXd> y_new, Eigen::Ref<VectorXd> tau) {
+    const Eigen::Index n = y.size();
+    if (K.rows() != 7 || K.cols() != n || A.rows() != 7 || A.cols() != 7 || C.size() != 7 ||
+        y_new.size() != n || tau.size() != nv_)
+      throw std::invalid_argument("dp_step: K (7, n), A (7, 7), C (7,), y_new (n,), tau (nv,)");
+    VectorXd yi(n), yd(n);
+    for (int i = 1; i < 7; ++i) {
+      for (Eigen::Index c = 0; c < n; ++c) {
+        double acc = 0.0;
+        for (int j = 0; j < i; ++j) acc += A(i, j) * K(j, c);
+        yi[c] = y[c] + h * acc;
+      }
+      const double s = (t + C[i] * h) - t_sample;
+      const bool ok = held ? rate_held(yi, tau_hold, yd) : rate(yi, Xd, Xd_dot, Xd_ddot, s, yd, tau);
+      if (!ok) return i;
+      K.row(i) = yd.transpose();
+    }
+    y_new = yi;
+    if (held) tau = tau_hold;
+    return 7;
+  }
+
   bool rate_held(const VecRef& y, const VecRef& tau, Eigen::Ref<VectorXd> yd) {
     const auto q = y.head(nq_);
     const auto w = y.segment(nq_, 2);
@@ -895,6 +927,7 @@ NB_MODULE(wmm_accel, m) {
       .def("last_terms", &StageKernel::last_terms)
       .def("rate", &StageKernel::rate)
       .def("rate_held", &StageKernel::rate_held)
+      .def("dp_step", &StageKernel::dp_step)
       .def("control", &StageKernel::control)
       .def_prop_ro("nq", &StageKernel::nq)
       .def_prop_ro("nv", &StageKernel::nv);

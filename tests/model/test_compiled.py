@@ -201,6 +201,30 @@ def test_a_run_with_the_compiled_stages_is_the_python_run_to_round_off(paper_rob
 
 
 @needs_compiled
+def test_a_step_in_one_call_is_the_step_a_stage_a_call(paper_robot, monkeypatch):
+    """StageKernel.dp_step (a whole step's stages in one call) against one call a stage, on a
+    start at the singular set, where stages go back to Python (the damped law): the same
+    steps and hand-backs, the states within 1e-7 (the stages' combination is summed in
+    another order, and the damped law near the singular set amplifies that round-off)."""
+    import wmm.sim.adaptive as adaptive
+
+    q0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, -np.pi + 0.2])  # the arm folded: nearly singular
+    X0 = paper_robot.task_position(q0)
+    ref = LinearReference(X0, X0 + np.array([0.4, 0.3, 0.1, 0.3, 0.2]), speed=0.15)
+    params = SimParams(duration=3.0, integrator="adaptive", record_every=10)
+    runs = {}
+    for one_call in (True, False):
+        monkeypatch.setattr(adaptive, "COMPILED_STEP", one_call)
+        runs[one_call] = Simulator(paper_robot, params=params).run(ref, q0)
+    a, b = runs[True], runs[False]
+    assert a.extras["python_stages"] == b.extras["python_stages"] > 0
+    for key in ("accepted_steps", "rejected_steps", "evaluations"):
+        assert a.extras[key] == b.extras[key], key
+    for name in ("q", "v", "X", "e"):
+        assert_close(getattr(a, name), getattr(b, name), atol=1e-7, what=name)
+
+
+@needs_compiled
 def test_compiled_ga_evaluations_are_the_python_ones(any_robot, rng, monkeypatch):
     """The GA's per-candidate kinematics (end-effector error, arm manipulability) and its
     repair (damped Newton steps onto the target) compiled and in Python: the same numbers

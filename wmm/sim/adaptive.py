@@ -75,6 +75,10 @@ MAX_HOLD = 64
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 5.0
 _EXPONENT = -1.0 / (dp.ERROR_ORDER + 1)
 #: The stage coefficients as a (7, 7) matrix: stage i is at y + h A[i, :i] K[:i].
+#: Whether the compiled kernel evaluates a whole step's stages in one call (``False``: one
+#: call a stage, the loop as before; for comparisons, docs/performance.md).
+COMPILED_STEP = True
+
 _A = np.zeros((7, 7))
 for _i, _row in enumerate(dp.A):
     _A[_i, : len(_row)] = _row
@@ -171,6 +175,10 @@ def run_adaptive(
         stats.kernel = "compiled"
     n_y = len(y)
     tau_c = np.empty(sim.robot.nv)
+    # One call for a whole step's stages (StageKernel.dp_step, wmm-accel 0.2.0); a stage it
+    # hands back and the ones after it are evaluated one by one below.
+    step = getattr(fast, "dp_step", None) if COMPILED_STEP else None
+    no_tau = np.zeros(sim.robot.nv)
 
     def compiled_rate(y_s: np.ndarray, ref: TaskReference, s: float, tau_hold):
         """The compiled stage's rate (its torque in ``tau_c``), or ``None`` where the Python
@@ -302,7 +310,20 @@ def run_adaptive(
         if t_end - t <= h:
             h, t_new = t_end - t, t_end
         K[0] = k1
-        for i in range(1, 7):
+        first = 1
+        if step is not None:  # the step's stages in one compiled call, where they serve
+            y_step = np.empty(n_y)
+            first = step(
+                y, h, K, _A, dp.C, t, t_sample, sample.X_d, sample.Xd_dot, sample.Xd_ddot,
+                tau_hold is not None, no_tau if tau_hold is None else tau_hold, y_step, tau_c,
+            )  # fmt: skip
+            stats.evaluations += first - 1
+            if first == 7:
+                y_new = y_step
+                q_n, w_n, v_n = y_new[:iw], y_new[iw:iv], y_new[iv:]
+                terms_new = TaskTerms(*fast.last_terms())
+                tau_new = tau_c.copy() if tau_hold is None else tau_hold
+        for i in range(first, 7):
             y_i = y + h * (_A[i, :i] @ K[:i])
             if i == 6:
                 y_new = y_i
