@@ -171,3 +171,22 @@ def test_margin_keeps_fcl_out_only_where_it_would_find_nothing(paper_robot):
         scene = Scene([Sphere((p[0] + r + gap + 0.5, p[1], p[2]), 0.5)])
         assert scene.distances(geometry, None, 1.0).pairs == ()
         assert scene.screened == skipped
+
+
+def test_a_long_batch_is_the_same_in_blocks(paper_robot, rng, monkeypatch, prism_stl):
+    """Scene.clearances takes its rows' poses a block at a time: the same answers with
+    blocks of 4 rows as in one, the geometry left at the last row, a bad row named."""
+    import wmm.collision.scene as scene_module
+    from wmm.errors import ConfigurationError
+
+    geometry = RobotGeometry(paper_robot)
+    scene = Scene(mixed_obstacles(rng, 8, 2.0, prism_stl))
+    Q = np.array([paper_robot.random_configuration(rng, platform_box=3.0) for _ in range(11)])
+    whole = {cap: scene.clearances(geometry, Q, cap) for cap in (0.5, math.inf)}
+    monkeypatch.setattr(scene_module, "_BLOCK_ROWS", 4)
+    for cap, want in whole.items():
+        assert np.array_equal(scene.clearances(geometry, Q, cap), want)
+        np.testing.assert_array_equal(geometry.q, Q[-1])
+    Q[9, 2] = np.nan
+    with pytest.raises(ConfigurationError, match="row 9 of Q"):
+        scene.clearances(geometry, Q)

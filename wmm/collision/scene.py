@@ -67,6 +67,9 @@ DEGENERATE_SEPARATION = 1e-9
 #: penetration a grazing contact produces (a few cm), shallower than the
 #: configurations where EPA's cost explodes (a body deep inside an obstacle).
 DEFAULT_EXACT_DEPTH_LIMIT = 0.05
+#: Rows of :meth:`Scene.clearances` whose element poses are computed at once (TIAGo: 2.5 kB
+#: a row).
+_BLOCK_ROWS = 4096
 #: Bound [m] of the second, collision-only pass of :meth:`Scene.clearance`.
 _CONTACT_BOUND = 1e-9
 
@@ -468,20 +471,27 @@ class Scene:
         nq = geometry.robot.nq
         if Q.ndim != 2 or Q.shape[1] != nq:
             raise ConfigurationError(f"Q must have shape (N, {nq}), got shape {Q.shape}")
+        if not np.isfinite(Q).all():
+            bad = int(np.flatnonzero(~np.isfinite(Q).all(axis=1))[0])
+            raise ConfigurationError(f"row {bad} of Q has non-finite entries: {Q[bad]}")
         out = np.empty(len(Q))
         if len(Q) == 0:
             return out
-        # The poses of every row, one screen over all of them, FCL for the rows it leaves.
-        R, t = geometry.element_poses_rows(Q)  # checks each row
-        if not math.isfinite(max_distance) and self.obstacles:  # the screen cannot answer
-            clear = np.zeros(len(Q), dtype=bool)
-        else:
-            clear = self._clear_of(t, geometry.element_radii, max_distance)
-        self.screened += int(clear.sum())
-        out[clear] = max_distance
-        for i in np.flatnonzero(~clear):
-            geometry.place(Q[i], R[i], t[i])
-            out[i] = self._clearance(geometry, max_distance)
+        # The poses of a block of rows, one screen over all of them, FCL for the rows it
+        # leaves; in blocks, so that a long run's samples need no more than a few MB.
+        screen = math.isfinite(max_distance) or not self.obstacles
+        for start in range(0, len(Q), _BLOCK_ROWS):
+            block = Q[start : start + _BLOCK_ROWS]
+            R, t = geometry.element_poses_rows(block)  # checks each row
+            if screen:
+                clear = self._clear_of(t, geometry.element_radii, max_distance)
+            else:  # the screen cannot answer an unbounded query among obstacles
+                clear = np.zeros(len(block), dtype=bool)
+            self.screened += int(clear.sum())
+            out[start : start + len(block)][clear] = max_distance
+            for i in np.flatnonzero(~clear):
+                geometry.place(block[i], R[i], t[i])
+                out[start + i] = self._clearance(geometry, max_distance)
         if clear[-1]:  # leave the geometry placed at the last row, as a query at it does
-            geometry.place(Q[-1], R[-1], t[-1])
+            geometry.place(block[-1], R[-1], t[-1])
         return out
