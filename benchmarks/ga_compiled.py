@@ -1,6 +1,6 @@
 """The GA's placements with wmm-accel's compiled evaluations against the Python path (issue 13).
 
-    python benchmarks/ga_compiled.py [--paper 40] [--tiago 20] [--seed 20261216] [--compare screen]
+    python benchmarks/ga_compiled.py [--paper 40] [--tiago 20] [--seed 20261216] [--compare screen|engine]
 
 For each generated scene (``wmm scenes generate``, the benchmark's seed by default): the GA
 at the target as a run calls it, then a warm call for a target 5 cm away seeded with it,
@@ -11,6 +11,8 @@ the largest deviation, the scenes beyond the issue's 10 % and the median times. 
 
 ``--compare screen``: the same with the collision screen of wmm/collision/screen.py on and
 off (``Scene.screen``), the kernel as installed: the ratios must be exactly 1.
+``--compare engine``: the same with wmm.redundancy.nsga2's array NSGA-II (the default) and
+pymoo's NSGA2 objects (``RedundancyResolver(engine="pymoo")``): the ratios must be exactly 1.
 """
 
 from __future__ import annotations
@@ -29,9 +31,13 @@ def main() -> None:
     ap.add_argument("--paper", type=int, default=40, help="scenes with the paper's robot")
     ap.add_argument("--tiago", type=int, default=20, help="scenes with TIAGo")
     ap.add_argument("--seed", type=int, default=20261216)
-    ap.add_argument("--compare", choices=("compiled", "screen"), default="compiled")
+    ap.add_argument("--compare", choices=("compiled", "screen", "engine"), default="compiled")
     args = ap.parse_args()
-    labels = ("compiled", "Python") if args.compare == "compiled" else ("screen on", "screen off")
+    labels = {
+        "compiled": ("compiled", "Python"),
+        "screen": ("screen on", "screen off"),
+        "engine": ("arrays", "pymoo"),
+    }[args.compare]
 
     from wmm.model import compiled
     from wmm.scenario import load_scenario
@@ -54,8 +60,10 @@ def main() -> None:
                 if args.compare == "compiled":
                     os.environ[compiled.ENV] = mode
                 b = build(sc)
-                b.scene.screen = args.compare == "compiled" or mode == "1"
+                b.scene.screen = args.compare != "screen" or mode == "1"
                 resolver = _resolver(sc, b)
+                if args.compare == "engine" and mode == "0":
+                    resolver.engine = "pymoo"
                 t0 = time.perf_counter()
                 try:
                     res = _target_placement(sc, b, resolver)

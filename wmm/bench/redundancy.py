@@ -7,8 +7,9 @@ does when it runs the GA again during the motion). TIAGo: the same from its
 mid-range posture. Obstacles: the paper's four cylinders (the clearance
 constraint is evaluated by FCL for every candidate, the query capped at
 ``clearance_margin + 1 m`` as in a run). The warm call is also timed with the collision
-screen off (``Scene.screen``, wmm/collision/screen.py), in the same run: the same
-placements, the difference is the screen's.
+screen off (``Scene.screen``, wmm/collision/screen.py) and with pymoo's own NSGA2
+(``engine="pymoo"``, its Population objects, instead of wmm.redundancy.nsga2's arrays), in
+the same run: the same placements, the differences are the screen's and the engine's.
 """
 
 from __future__ import annotations
@@ -21,9 +22,14 @@ from ..collision import Cylinder, RobotGeometry, Scene
 from ..model import Robot
 from ..params import GAParams
 from ..redundancy import RedundancyResolver
-from .timing import BenchResult
+from .control import bare_step, tracking_start
+from .timing import BenchResult, time_call
 
 __all__ = ["bench_redundancy"]
+
+#: The issue's aim for a warm call, in bare 1 kHz steps: 20 ms on a machine whose bare step
+#: took 15.6 us (issue 13), for comparisons between machines.
+AIM_STEPS = 20e-3 / 15.6e-6
 
 TABLE_III = [
     Cylinder(5.5, -1.0, 2.0),
@@ -50,15 +56,20 @@ def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
     geometry = RobotGeometry(robot)
     q, target, params = _case(robot)
     repeats = 1 if quick else 9
+    bare = bare_step(
+        robot, tracking_start(robot), 0.1 * np.random.default_rng(0).normal(size=robot.nv)
+    )
+    number, repeat = (200, 3) if quick else (1000, 5)
+    step = time_call(bare, number, repeat)  # before and after the calls: the minimum
     cap = params.clearance_margin + 1.0
-    cold_t, warm_t, plain_t, evals, wall = [], [], [], 0, 0.0
+    cold_t, warm_t, plain_t, pymoo_t, evals, wall = [], [], [], [], 0, 0.0
+
+    def clearance(Q):  # capped as in the runner (wmm.scenario.runner): the GA only needs the margin
+        return scene.clearances(geometry, Q, max_distance=cap)
+
     for k in range(repeats):
-        resolver = RedundancyResolver(
-            robot,
-            GAParams(**{**params.__dict__, "seed": k}),
-            # capped as in the runner (wmm.scenario.runner): the GA only needs the margin
-            clearance=lambda Q: scene.clearances(geometry, Q, max_distance=cap),
-        )
+        seeded = GAParams(**{**params.__dict__, "seed": k})
+        resolver = RedundancyResolver(robot, seeded, clearance=clearance)
         t0 = time.perf_counter()
         cold = resolver.solve(q, target)
         cold_t.append(time.perf_counter() - t0)
@@ -74,6 +85,14 @@ def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
         scene.screen = True
         if not np.array_equal(plain.q, warm.q):  # pragma: no cover - the screen is exact
             raise RuntimeError("the GA's placement differs with the collision screen off")
+        objects = RedundancyResolver(robot, seeded, clearance=clearance, engine="pymoo")
+        t0 = time.perf_counter()
+        theirs = objects.solve(q, target + np.array([0.05, 0.0, 0.0]), previous=cold)
+        pymoo_t.append(time.perf_counter() - t0)
+        if not np.array_equal(theirs.q, warm.q):  # pragma: no cover - the same generations
+            raise RuntimeError("the GA's placement differs with pymoo's NSGA2")
+    step = min(step, time_call(bare, number, repeat))
+    warm_ms = float(np.median(warm_t)) * 1e3
     note = f"pop {params.pop_size}; median of {repeats} seeds; cold {cold.generations} gen, warm {warm.generations} gen"
     return [
         BenchResult(
@@ -83,9 +102,12 @@ def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
             "ga",
             robot.name,
             "GA call, warm-started",
-            float(np.median(warm_t)) * 1e3,
+            warm_ms,
             "ms",
-            note="aim: <= 20 ms on the paper's robot (issue 13)",
+            note=(
+                f"= {warm_ms * 1e-3 / step:,.0f} bare 1 kHz steps of {step * 1e6:.1f} us; aim on "
+                f"the paper's robot: <= 20 ms = {AIM_STEPS:,.0f} steps of 15.6 us (issue 13)"
+            ),
         ),
         BenchResult(
             "ga",
@@ -98,9 +120,17 @@ def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
         BenchResult(
             "ga",
             robot.name,
+            "GA call, warm, pymoo's NSGA2 objects",
+            float(np.median(pymoo_t)) * 1e3,
+            "ms",
+            note='the same placements; engine="pymoo"',
+        ),
+        BenchResult(
+            "ga",
+            robot.name,
             "GA evaluations per second",
             evals / wall,
             "1/s",
-            note="incl. repair, FCL clearance and pymoo",
+            note="incl. repair, FCL clearance and the NSGA-II operators",
         ),
     ]

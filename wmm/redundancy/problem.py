@@ -219,6 +219,10 @@ class PlacementRepair(Repair):
         self.damping = damping
 
     def _do(self, problem: PlacementProblem, X, **kwargs):
+        return self.apply(problem, X)
+
+    def apply(self, problem: PlacementProblem, X: np.ndarray) -> np.ndarray:
+        """(N, nq) the candidates ``X`` repaired (a copy)."""
         X = np.array(X, dtype=float)
         p = problem.params
         tol = self.tolerance_fraction * p.ee_tolerance

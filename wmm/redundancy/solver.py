@@ -28,15 +28,19 @@ import time
 from typing import NamedTuple
 
 import numpy as np
-from pymoo.algorithms.moo.nsga2 import NSGA2
-from pymoo.termination import get_termination
 
 from ..errors import RedundancyError
 from ..model.robot import Robot
 from ..params import GAParams
+from .nsga2 import ArrayNSGA2
 from .problem import ClearanceFn, PlacementProblem, PlacementRepair
 
-__all__ = ["RedundancyResolver", "RedundancyResult"]
+__all__ = ["ENGINES", "RedundancyResolver", "RedundancyResult"]
+
+#: The NSGA-II implementations :class:`RedundancyResolver` can step: ``"arrays"``
+#: (:class:`~wmm.redundancy.nsga2.ArrayNSGA2`, the default) and ``"pymoo"``
+#: (``pymoo.algorithms.moo.nsga2.NSGA2``): the same generations to the last bit.
+ENGINES = ("arrays", "pymoo")
 
 
 class RedundancyResult(NamedTuple):
@@ -84,6 +88,18 @@ class RedundancyResult(NamedTuple):
     wall_time: float
 
 
+def _optimum(algorithm) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(X, F, G, CV)`` of the engine's current optimum (NSGA2's ``opt``)."""
+    if isinstance(algorithm, ArrayNSGA2):
+        k = algorithm.optimum()
+        return algorithm.X[k], algorithm.F[k], algorithm.G[k], algorithm.CV[k]
+    opt = algorithm.opt
+    if opt is None or len(opt) == 0:  # pragma: no cover - pymoo always keeps one
+        opt = algorithm.pop
+    X, F, G, CV = opt.get("X", "F", "G", "CV")
+    return X, F, G, CV[:, 0]
+
+
 def _choose(F: np.ndarray) -> int:
     """Index of the compromise solution of the module docstring."""
     if len(F) == 1:
@@ -105,6 +121,9 @@ class RedundancyResolver:
             or ``None`` when there are no obstacles.
         ground: batched height ``(N, nq) -> (N,)`` [m] of the arm's lowest point
             above the ground (kept above ``params.ground_margin``), or ``None``.
+        engine: ``"arrays"`` (pymoo's operators on arrays, :mod:`wmm.redundancy.nsga2`)
+            or ``"pymoo"`` (pymoo's NSGA2 with its Population objects): the same results,
+            the first about three times cheaper (docs/performance.md).
     """
 
     def __init__(
@@ -113,7 +132,11 @@ class RedundancyResolver:
         params: GAParams | None = None,
         clearance: ClearanceFn | None = None,
         ground: ClearanceFn | None = None,
+        engine: str = "arrays",
     ) -> None:
+        if engine not in ENGINES:
+            raise RedundancyError(f"engine must be one of {ENGINES}, got {engine!r}")
+        self.engine = engine
         self.robot = robot
         self.params = params or GAParams()
         self.clearance = clearance
@@ -154,16 +177,7 @@ class RedundancyResolver:
         )
         rng = np.random.default_rng(seed)
         X0 = self._initial_population(problem, q_now, previous, rng)
-        algorithm = NSGA2(
-            pop_size=p.pop_size, sampling=X0, repair=PlacementRepair(), eliminate_duplicates=True
-        )
-        algorithm.setup(
-            problem,
-            termination=get_termination("n_gen", p.max_generations),
-            seed=seed,
-            verbose=False,
-        )
-
+        algorithm = self._algorithm(problem, X0, seed)
         best_key: tuple[float, ...] | None = None
         stale = 0
         generations = 0
@@ -171,10 +185,9 @@ class RedundancyResolver:
         while algorithm.has_next():
             algorithm.next()
             generations = algorithm.n_gen - 1 if algorithm.n_gen is not None else generations + 1
-            opt = algorithm.opt
-            feasible = opt[opt.get("CV")[:, 0] <= 0.0] if len(opt) else opt
-            if len(feasible):
-                F = feasible.get("F")
+            _, F, _, CV = _optimum(algorithm)
+            F = F[CV <= 0.0]
+            if len(F):
                 k = _choose(F)
                 key = tuple(np.round(F[k], 12))
                 if best_key is not None and key >= best_key:
@@ -196,6 +209,27 @@ class RedundancyResolver:
         return self._result(
             problem, algorithm, q_now, generations, reason, time.perf_counter() - t0
         )
+
+    def _algorithm(self, problem: PlacementProblem, X0: np.ndarray, seed: int):
+        """The engine, set up for ``problem`` from the initial population ``X0``."""
+        p = self.params
+        if self.engine == "arrays":
+            return ArrayNSGA2(
+                problem, X0, p.pop_size, PlacementRepair().apply, p.max_generations, seed
+            )
+        from pymoo.algorithms.moo.nsga2 import NSGA2
+        from pymoo.termination import get_termination
+
+        algorithm = NSGA2(
+            pop_size=p.pop_size, sampling=X0, repair=PlacementRepair(), eliminate_duplicates=True
+        )
+        algorithm.setup(
+            problem,
+            termination=get_termination("n_gen", p.max_generations),
+            seed=seed,
+            verbose=False,
+        )
+        return algorithm
 
     def _initial_population(self, problem, q_now, previous, rng) -> np.ndarray:
         p = self.params
@@ -222,12 +256,11 @@ class RedundancyResolver:
         self, problem: PlacementProblem, algorithm, q_now, generations, reason, wall
     ) -> RedundancyResult:
         p = self.params
-        opt = algorithm.opt
-        if opt is None or len(opt) == 0:  # pragma: no cover - pymoo always keeps one
-            opt = algorithm.pop
-        feasible_mask = opt.get("CV")[:, 0] <= 0.0
-        pareto = opt[feasible_mask] if feasible_mask.any() else opt
-        X, F, G = pareto.get("X"), pareto.get("F"), pareto.get("G")
+        X, F, G, CV = _optimum(algorithm)
+        feasible_mask = CV <= 0.0
+        if feasible_mask.any():
+            X, F, G = X[feasible_mask], F[feasible_mask], G[feasible_mask]
+        X, F, G = X.copy(), F.copy(), G.copy()
         success = bool(feasible_mask.any())
         if success:
             k = _choose(F)
