@@ -8,9 +8,10 @@ file gets a line every 5 s of wall time instead of a redraw every 0.2 s).
 from __future__ import annotations
 
 import sys
-from typing import TextIO
+from typing import TYPE_CHECKING, TextIO
 
-from tqdm import tqdm
+if TYPE_CHECKING:  # imported where a bar is drawn: 50 ms a ``wmm run --quiet`` does not pay
+    from tqdm import tqdm
 
 __all__ = ["ProgressBar"]
 
@@ -37,6 +38,8 @@ class ProgressBar:
         self._label, self._stream, self._interval = label, stream, interval
 
     def _open(self, total: float) -> tqdm:
+        from tqdm import tqdm
+
         stream = self._stream or sys.stderr
         tty = bool(getattr(stream, "isatty", lambda: False)())
         interval = self._interval

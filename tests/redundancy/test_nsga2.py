@@ -238,3 +238,30 @@ def test_the_resolver_gives_the_same_result_with_either_engine(paper_robot, seed
 def test_an_unknown_engine_is_named(paper_robot):
     with pytest.raises(RedundancyError, match="engine must be one of"):
         RedundancyResolver(paper_robot, engine="numba")
+
+
+def test_the_duplicate_test_is_pymoos_at_its_threshold():
+    """Pairs at 0, 5e-17, 1e-16 and 3e-16 apart (scipy's cdist decides the unsure ones), a
+    NaN row, and an ordinary population: the same rows dropped as pymoo's."""
+    from pymoo.core.duplicate import DefaultDuplicateElimination
+    from pymoo.core.population import Population
+
+    from wmm.redundancy.nsga2 import _eliminate_duplicates
+
+    rng = np.random.default_rng(8)
+    X = rng.random((30, 6))
+    X[4] = X[1]
+    X[7] = X[2]
+    X[7, 0] = X[2, 0] + 5e-17 if X[2, 0] < 0.5 else X[2, 0]
+    X[9, :] = 0.0
+    X[10, :] = 0.0
+    X[10, 3] = 1e-16
+    X[11, :] = 0.0
+    X[11, 5] = 3e-16
+    X[12, 2] = np.nan
+    pop, other = X[:20], X[20:]
+    other[0] = pop[15]
+    want = DefaultDuplicateElimination().do(Population.new(X=pop), Population.new(X=other))
+    kept = _eliminate_duplicates(pop, other)
+    assert np.array_equal(pop[kept], want.get("X"), equal_nan=True)
+    assert 15 not in kept and 4 not in kept and 10 not in kept and 11 in kept

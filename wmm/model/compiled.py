@@ -80,15 +80,25 @@ def _module():
     return wmm_accel, ""
 
 
+#: ``status()`` by the raw value of ``ENV`` (None: unset): the planner asks several times an
+#: update, and tests switch ``ENV`` between calls in one process.
+_STATUS: dict[str | None, tuple[bool, str]] = {}
+
+
 def status() -> tuple[bool, str]:
     """``(available, reason)``: whether a compiled kernel is to be used in
     this process (``reason`` says why not, or ``"compiled (wmm_accel <version>)"``)."""
-    if os.environ.get(ENV, "").strip().lower() in _OFF:
-        return False, f"the Python path ({ENV}={os.environ[ENV]})"
-    mod, why = _module()
-    if mod is None:
-        return False, why
-    return True, f"compiled (wmm_accel {mod.__version__})"
+    raw = os.environ.get(ENV)
+    known = _STATUS.get(raw)
+    if known is not None:
+        return known
+    if (raw or "").strip().lower() in _OFF:
+        known = (False, f"the Python path ({ENV}={raw})")
+    else:
+        mod, why = _module()
+        known = (False, why) if mod is None else (True, f"compiled (wmm_accel {mod.__version__})")
+    _STATUS[raw] = known
+    return known
 
 
 def advance_filter():

@@ -214,19 +214,32 @@ def _constraint_violation(G: np.ndarray) -> np.ndarray:
     return np.maximum(0.0, G - 0.0).sum(axis=1) + 0.0
 
 
+def _near(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """(n, m) ``cdist(A, B) <= 1e-16``, pymoo's duplicate test (a NaN distance: not near).
+
+    The Euclidean distances in numpy (the same differences and squares as scipy's ``cdist``,
+    summed in another order: within 1e-15 relative of its); where one lies within a factor 2
+    of the threshold, scipy's own ``cdist`` decides (pymoo's ``cdist``, which imports
+    scipy.spatial then: 0.1 s a process that the runs without such a pair do not pay).
+    """
+    d = A[:, None, :] - B[None, :, :]
+    D = np.sqrt(np.einsum("ijk,ijk->ij", d, d))
+    if np.any((D > 0.5 * _DUPLICATE_EPS) & (D < 2.0 * _DUPLICATE_EPS)):
+        D = cdist(A, B)
+    D[np.isnan(D)] = np.inf
+    return D <= _DUPLICATE_EPS
+
+
 def _duplicates_of_self(X: np.ndarray) -> np.ndarray:
     """Rows within the distance of an earlier row (``DefaultDuplicateElimination``, to itself)."""
-    D = cdist(X, X)
-    D[np.triu_indices(len(X))] = np.inf
-    D[np.isnan(D)] = np.inf
-    return np.any(D <= _DUPLICATE_EPS, axis=1)
+    near = _near(X, X)
+    near[np.triu_indices(len(X))] = False
+    return np.any(near, axis=1)
 
 
 def _duplicates_of(X: np.ndarray, other: np.ndarray) -> np.ndarray:
     """Rows within the distance of a row of ``other``."""
-    D = cdist(X, other)
-    D[np.isnan(D)] = np.inf
-    return np.any(D <= _DUPLICATE_EPS, axis=1)
+    return np.any(_near(X, other), axis=1)
 
 
 def _eliminate_duplicates(X: np.ndarray, *others: np.ndarray) -> np.ndarray:
