@@ -51,12 +51,12 @@ import logging
 import math
 
 import numpy as np
-from scipy.linalg import lapack
 
 from ..errors import ConfigurationError, ControlError
 from ..model import compiled
 from ..model.dls import damped_least_squares, variable_damping
 from ..model.kernel import RobotKernel, TaskTerms
+from ..model.lapack import lapack
 from ..model.measures import SvdMeasures, svd_measures
 from ..model.robot import Robot
 from ..params import ControlParams
