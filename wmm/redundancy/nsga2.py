@@ -232,8 +232,7 @@ def _near(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 def _duplicates_of_self(X: np.ndarray) -> np.ndarray:
     """Rows within the distance of an earlier row (``DefaultDuplicateElimination``, to itself)."""
-    near = _near(X, X)
-    near[np.triu_indices(len(X))] = False
+    near = _near(X, X) & np.tri(len(X), k=-1, dtype=bool)  # j < i: pymoo's D[triu] = inf
     return np.any(near, axis=1)
 
 
