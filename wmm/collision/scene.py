@@ -396,7 +396,7 @@ class Scene:
             min_distance=nearest.distance if nearest else math.inf,
             nearest_body=nearest.body if nearest else None,
             nearest_obstacle=nearest.obstacle_index if nearest else None,
-            collision=bool(np.any(distance <= 0.0)),
+            collision=bool((distance <= 0.0).any()),
             narrow_phase_calls=calls,
             q=geometry.q,
         )

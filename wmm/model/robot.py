@@ -387,7 +387,7 @@ class Robot:
                 f"{name} must have shape ({self.nq},) = [x_c, y_c, phi, "
                 f"{', '.join(self.arm_joint_names)}], got shape {q.shape}"
             )
-        if not np.all(np.isfinite(q)):
+        if not np.isfinite(q).all():
             raise ConfigurationError(f"{name} has non-finite entries: {q}")
         return q
 
@@ -399,7 +399,7 @@ class Robot:
                 f"{name} must have shape ({self.nv},) = [w_r, w_l, "
                 f"{', '.join(n + '_rate' for n in self.arm_joint_names)}], got shape {v.shape}"
             )
-        if not np.all(np.isfinite(v)):
+        if not np.isfinite(v).all():
             raise ConfigurationError(f"{name} has non-finite entries: {v}")
         return v
 

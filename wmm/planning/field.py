@@ -341,7 +341,7 @@ class PotentialField:
         robot = self.robot
         q = robot.check_q(q)
         goal = np.asarray(goal, dtype=float)
-        if goal.shape != (TASK_DIM,) or not np.all(np.isfinite(goal)):
+        if goal.shape != (TASK_DIM,) or not np.isfinite(goal).all():
             raise PlanningError(
                 f"goal must be {TASK_DIM} finite numbers [x_e, y_e, z_e, x_c, y_c], got {goal!r}"
             )

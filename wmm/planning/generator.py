@@ -517,7 +517,7 @@ class PathGenerator:
             near |= (soon < robot.arm_lower + margin) | (soon > robot.arm_upper - margin)
         if self._guarded is not None:
             near |= self._guarded.near
-        if np.any(near & ~robot.arm_continuous):
+        if (near & ~robot.arm_continuous).any():
             return "joint limit"
         return None
 

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
 from ..collision import RobotGeometry, Scene
 from ..errors import ModelError
@@ -53,13 +54,19 @@ def reach_envelope(robot: Robot, samples: int = 4000, seed: int = 0) -> ReachEnv
     """The end-effector's height range and horizontal reach [m] over random arm postures
     (the platform at the origin): a quick, sampled bound for "target out of reach"."""
     rng = np.random.default_rng(seed)
-    lo, hi = robot.arm_lower, robot.arm_upper
+    # All postures in one draw: the same numbers as one row at a time, in the same order.
+    arms = rng.uniform(robot.arm_lower, robot.arm_upper, size=(samples, robot.n_arm))
     z = np.empty(samples)
     r = np.empty(samples)
     q = robot.neutral_configuration()
+    # Robot.ee_position's calls without its checks of each q (finite: the joint limits are),
+    # 4,000 of them: 0.13 -> 0.03 s a build.
+    model, data, frame = robot.model, robot.data, robot.ee_frame_id
+    qf = np.empty(model.nq)
     for i in range(samples):
-        q[3:] = rng.uniform(lo, hi)
-        p = robot.ee_position(q)
+        q[3:] = arms[i]
+        pin.framesForwardKinematics(model, data, robot.full_configuration_unchecked(q, None, qf))
+        p = data.oMf[frame].translation
         z[i] = p[2]
         r[i] = math.hypot(p[0], p[1])
     return ReachEnvelope(float(z.min()), float(z.max()), float(r.max()))
