@@ -299,6 +299,7 @@ class PathGenerator:
         self._goal_since: float | None = None
         self._last_ga = -math.inf
         self._ga_backoff = 1.0
+        self._band: tuple | None = None  # _limit_band, by joint_margin
         self.log = PlannerLog()
         self.last_eval: FieldEvaluation | None = None
         self.stall: StallReport | None = None
@@ -509,17 +510,34 @@ class PathGenerator:
         """
         if self._arm_manipulability(q) < self.params.ga_trigger:
             return "singularity"
-        robot, margin = self.robot, 0.5 * self.joint_margin
+        lo, hi, limited = self._limit_band()
         arm = q[3:]
-        near = (arm < robot.arm_lower + margin) | (arm > robot.arm_upper - margin)
+        near = (arm < lo) | (arm > hi)
         if v is not None and self.params.guide == "route" and self.params.limit_horizon > 0.0:
             soon = arm + self.params.limit_horizon * np.asarray(v)[2:]
-            near |= (soon < robot.arm_lower + margin) | (soon > robot.arm_upper - margin)
+            near |= (soon < lo) | (soon > hi)
         if self._guarded is not None:
             near |= self._guarded.near
-        if (near & ~robot.arm_continuous).any():
+        if (near & limited).any():
             return "joint limit"
         return None
+
+    def _limit_band(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(lower, upper, limited)``: the arm's limits moved in by half the GA's joint
+        margin, and which joints have limits (not continuous); kept while ``joint_margin``
+        is the same (it is set after construction, wmm.scenario.runner)."""
+        margin = 0.5 * self.joint_margin
+        band = self._band
+        if band is None or band[0] != margin:
+            robot = self.robot
+            band = (
+                margin,
+                robot.arm_lower + margin,
+                robot.arm_upper - margin,
+                ~robot.arm_continuous,
+            )
+            self._band = band
+        return band[1], band[2], band[3]
 
     def _arm_manipulability(self, q: np.ndarray) -> float:
         """The arm's manipulability at ``q`` (the trigger's measure): wmm-accel's kinematics
