@@ -1,11 +1,11 @@
 """NSGA-II (pymoo) on :class:`~wmm.redundancy.problem.PlacementProblem`: seeded, warm-started.
 
-**The loop.** pymoo's NSGA-II is stepped generation by generation
-(``setup`` / ``next``) so that the stopping rule is item I's: go on until a
-candidate meets the end-effector tolerance (and the other constraints), then
-for at least ``min_generations`` and until the chosen solution has not improved
-for ``patience`` generations; stop at ``max_generations`` or ``time_budget``
-otherwise, and say which.
+**The loop.** NSGA-II is stepped generation by generation (``next``), by default on
+arrays (:class:`~wmm.redundancy.nsga2.ArrayNSGA2`; ``engine="pymoo"``: pymoo's ``NSGA2``
+itself, the same generations to the last bit), so that the stopping rule is item I's: go on
+until a candidate meets the end-effector tolerance (and the other constraints), then for at
+least ``min_generations`` and until the chosen solution has not improved for ``patience``
+generations; stop at ``max_generations`` or ``time_budget`` otherwise, and say which.
 
 **Seeding and warm start.** The initial population holds the current
 configuration, the previous solution (when given), Gaussian perturbations of
