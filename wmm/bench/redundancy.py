@@ -93,38 +93,29 @@ def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
             raise RuntimeError("the GA's placement differs with pymoo's NSGA2")
     step = min(step, time_call(bare, number, repeat))
     warm_ms = float(np.median(warm_t)) * 1e3
-    note = f"pop {params.pop_size}; median of {repeats} seeds; cold {cold.generations} gen, warm {warm.generations} gen"
+
+    def ms(name: str, times: list[float], note: str) -> BenchResult:
+        return BenchResult("ga", robot.name, name, float(np.median(times)) * 1e3, "ms", note=note)
+
     return [
-        BenchResult(
-            "ga", robot.name, "GA call, cold", float(np.median(cold_t)) * 1e3, "ms", note=note
+        ms(
+            "GA call, cold",
+            cold_t,
+            f"pop {params.pop_size}; median of {repeats} seeds; cold {cold.generations} gen, "
+            f"warm {warm.generations} gen",
         ),
-        BenchResult(
-            "ga",
-            robot.name,
+        ms(
             "GA call, warm-started",
-            warm_ms,
-            "ms",
-            note=(
-                f"= {warm_ms * 1e-3 / step:,.0f} bare 1 kHz steps of {step * 1e6:.1f} us; aim on "
-                f"the paper's robot: <= 20 ms = {AIM_STEPS:,.0f} steps of 15.6 us (issue 13)"
-            ),
+            warm_t,
+            f"= {warm_ms * 1e-3 / step:,.0f} bare 1 kHz steps of {step * 1e6:.1f} us; aim on "
+            f"the paper's robot: <= 20 ms = {AIM_STEPS:,.0f} steps of 15.6 us (issue 13)",
         ),
-        BenchResult(
-            "ga",
-            robot.name,
+        ms(
             "GA call, warm, collision screen off",
-            float(np.median(plain_t)) * 1e3,
-            "ms",
-            note="the same placements; Scene.screen = False",
+            plain_t,
+            "the same placements; Scene.screen = False",
         ),
-        BenchResult(
-            "ga",
-            robot.name,
-            "GA call, warm, pymoo's NSGA2 objects",
-            float(np.median(pymoo_t)) * 1e3,
-            "ms",
-            note='the same placements; engine="pymoo"',
-        ),
+        ms("GA call, warm, pymoo's NSGA2 objects", pymoo_t, 'the same placements; engine="pymoo"'),
         BenchResult(
             "ga",
             robot.name,
