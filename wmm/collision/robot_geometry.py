@@ -421,8 +421,7 @@ class RobotGeometry:
         """The elements' broad-phase tree, refitted by :meth:`update`;
         :class:`~wmm.collision.Scene` traverses it against the obstacles' tree (placed first
         where :meth:`defer_element_poses` left poses pending)."""
-        if self._pending is not None:
-            self.set_element_poses(*self._pending)
+        self.sync()
         return self._manager
 
     def place(self, q: np.ndarray, rotations: np.ndarray, translations: np.ndarray) -> None:

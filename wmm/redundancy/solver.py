@@ -258,9 +258,8 @@ class RedundancyResolver:
         p = self.params
         X, F, G, CV = _optimum(algorithm)
         feasible_mask = CV <= 0.0
-        if feasible_mask.any():
+        if feasible_mask.any():  # X, F, G are the engine's copies (fancy indexing, get)
             X, F, G = X[feasible_mask], F[feasible_mask], G[feasible_mask]
-        X, F, G = X.copy(), F.copy(), G.copy()
         success = bool(feasible_mask.any())
         if success:
             k = _choose(F)

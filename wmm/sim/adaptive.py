@@ -74,11 +74,11 @@ MAX_HOLD = 64
 
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 5.0
 _EXPONENT = -1.0 / (dp.ERROR_ORDER + 1)
-#: The stage coefficients as a (7, 7) matrix: stage i is at y + h A[i, :i] K[:i].
 #: Whether the compiled kernel evaluates a whole step's stages in one call (``False``: one
 #: call a stage, the loop as before; for comparisons, docs/performance.md).
 COMPILED_STEP = True
 
+#: The stage coefficients as a (7, 7) matrix: stage i is at y + h A[i, :i] K[:i].
 _A = np.zeros((7, 7))
 for _i, _row in enumerate(dp.A):
     _A[_i, : len(_row)] = _row
