@@ -4,7 +4,10 @@ The delay sweeps wmm's start-up (imports of Pinocchio, trimesh and yourdfpy, the
 the scene, the target's GA) into the run; at every delay the program must print exactly
 ``wmm: interrupted`` and end by SIGINT (a shell's ``$?`` is 130), leaving no results
 folder and no temporary folder. The outcome does not depend on where the signal lands,
-so the test does not depend on the machine's speed or load.
+so the test does not depend on the machine's speed or load; where the run has ended
+before the signal (a fast machine runs the paper's scenario in less than the longest
+delay: 3.4 s on the development machine of 2026-12-24), it must have ended complete:
+exit 0, the verdict, every file.
 """
 
 from __future__ import annotations
@@ -15,6 +18,8 @@ import time
 import numpy as np
 import pytest
 from helpers import spawn_wmm
+
+from wmm.results.plots import PLOT_FILES
 
 
 @pytest.fixture(autouse=True)
@@ -39,8 +44,13 @@ def test_ctrl_c_anywhere_ends_by_sigint_with_one_line_and_writes_nothing(repo, t
         ["run", repo / "scenarios" / "imece2014.yaml", "--out", out, "--quiet"], cwd=tmp_path
     )
     time.sleep(max(0.0, ready + delay - time.monotonic()))
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signal.SIGINT)  # nothing is sent to a process that has ended
     stdout, stderr = proc.communicate(timeout=120)
+    if proc.returncode == 0:  # it ended before the signal: complete, as an uninterrupted run
+        assert stdout.startswith("success: goal reached") and stderr == "", (stdout, stderr)
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
+        assert {"summary.json", "trajectory.csv", *PLOT_FILES} <= {p.name for p in out.iterdir()}
+        return
     assert proc.returncode == -signal.SIGINT, (proc.returncode, stdout, stderr)
     assert stderr == "wmm: interrupted\n" and stdout == "", (stdout, stderr)
     assert list(tmp_path.iterdir()) == []
