@@ -7,9 +7,11 @@ it was interrupted, prints one line and ends by SIGINT (docs/cli.md).
 
 from __future__ import annotations
 
+import atexit
 import os
 import signal
 import sys
+import threading
 
 from .interrupt import EXIT_INTERRUPTED, latch
 
@@ -39,7 +41,32 @@ def run() -> None:  # pragma: no cover - the program; tested through subprocesse
                 pass
         signal.signal(signal.SIGINT, signal.SIG_DFL)
         os.kill(os.getpid(), signal.SIGINT)
-    sys.exit(code)
+    _exit(code)
+
+
+def _exit(code: int) -> None:  # pragma: no cover - the program; tested through subprocesses
+    """End the program with ``code``: what ``sys.exit`` does, without freeing every object.
+
+    The interpreter's teardown after a run frees each module's objects one by one
+    (Pinocchio's, matplotlib's, SciPy's): 0.15 to 0.2 s of a 4 s ``wmm run`` of the paper's
+    scenario, measured (docs/performance.md, run 15). Here, when no thread but daemons is
+    left, the ``atexit`` handlers run (the viewer's server, logging, multiprocessing's and
+    weakref finalizers), the streams are flushed (a failed flush exits with 120, as
+    CPython's), and the process ends at once. With another thread still running, the
+    interpreter's own exit waits for it as usual.
+    """
+    if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not _MAIN):
+        sys.exit(code)
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            code = code or 120
+    os._exit(code)
+
+
+_MAIN = threading.main_thread()
 
 
 if __name__ == "__main__":  # pragma: no cover

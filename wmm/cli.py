@@ -22,6 +22,8 @@ that tests call :func:`main` directly as well as through a subprocess.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import gc
 import json
 import logging
 import os
@@ -419,13 +421,31 @@ def _cmd_schema(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _cmd_run(args: argparse.Namespace) -> int:
-    from pathlib import Path
+@contextlib.contextmanager
+def _imports():
+    """A command's imports with the cyclic garbage collector paused, and the objects they made
+    frozen after (``gc.freeze``: left out of every later collection). The 120,000 objects
+    of the imports are not garbage, but each full collection during the run scanned them
+    all again: 0.12 s of collections in a run of the paper's scenario, 0.05 s with this
+    (docs/performance.md, run 15)."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.freeze()
+        if enabled:
+            gc.enable()
 
-    from .atomic import check_output_file
-    from .progress import ProgressBar
-    from .results import check_output_dir, save_outcome
-    from .scenario import build, check_duration, load_scenario, run_scenario
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    with _imports():
+        from pathlib import Path
+
+        from .atomic import check_output_file
+        from .progress import ProgressBar
+        from .results import check_output_dir, save_outcome
+        from .scenario import build, check_duration, load_scenario, run_scenario
 
     _latch.check()  # a Ctrl-C during the imports above may have been swallowed by them
     _needs(args, "view")
