@@ -96,3 +96,22 @@ def test_scenes_generate_writes_valid_deterministic_files(tmp_path, capsys):
     assert main(["validate", *(str(a / f) for f in files)]) == EXIT_OK
     assert main(["scenes", "generate", "--count", "0", "--seed", "3", "--out", str(a)]) == 2
     assert "--count must be between 1 and 10000" in capsys.readouterr().err
+
+
+def test_the_end_to_end_section_binds_itself_to_one_core_and_back():
+    import os
+
+    from wmm.bench.end_to_end import on_one_core
+
+    before = os.sched_getaffinity(0)
+    with on_one_core() as core:
+        assert os.sched_getaffinity(0) == {core} == {min(before)}
+        # a process it starts inherits the binding
+        out = subprocess.run(
+            [sys.executable, "-c", "import os; print(sorted(os.sched_getaffinity(0)))"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+        assert out.strip() == f"[{core}]"
+    assert os.sched_getaffinity(0) == before

@@ -13,6 +13,11 @@ wmm-accel installed, the adaptive one again with its Python stages), split
 into its phases: the simulation loop (planner and GA calls during the motion
 included), the GA calls, the post-run checks and the files (summary, CSV, plots).
 
+The section runs **on one core**, as the issue's target is stated: this process, and so
+the ``wmm run`` it starts, is bound to the lowest core it may use for the section (Linux's
+CPU affinity; elsewhere it runs unbound and the row says so). The same results either way
+on the development machine (docs/performance.md, run 15).
+
 The scenario file is the source checkout's (``scenarios/`` next to the package);
 an installed wheel has none and the section says so.
 """
@@ -33,10 +38,30 @@ from ..model import Robot, compiled
 from .control import bare_step, tracking_start
 from .timing import BenchResult, time_call
 
-__all__ = ["PAPER_SCENARIO", "bench_end_to_end"]
+__all__ = ["PAPER_SCENARIO", "bench_end_to_end", "on_one_core"]
 
 #: The paper's scenario in a source checkout.
 PAPER_SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "imece2014.yaml"
+
+
+@contextlib.contextmanager
+def on_one_core():
+    """This process, and the processes it starts, bound to one core within the block (the
+    lowest it may use); yields the core, or ``None`` where the affinity cannot be set (then
+    nothing changes). The affinity before is restored after."""
+    get = getattr(os, "sched_getaffinity", None)
+    before = get(0) if get is not None else None
+    core = min(before) if before else None
+    if core is not None:
+        try:
+            os.sched_setaffinity(0, {core})
+        except OSError:
+            core = None
+    try:
+        yield core
+    finally:
+        if core is not None:
+            os.sched_setaffinity(0, before)
 
 
 @contextlib.contextmanager
@@ -72,6 +97,11 @@ def bench_end_to_end(robot: Robot, quick: bool = False) -> list[BenchResult]:
                 note=f"not run: {PAPER_SCENARIO} not found (a source checkout has it)",
             )
         ]
+    with on_one_core() as core:
+        return _bench(robot, quick, core)
+
+
+def _bench(robot: Robot, quick: bool, core: int | None) -> list[BenchResult]:
     import numpy as np
 
     from ..results import save_outcome
@@ -158,7 +188,12 @@ def bench_end_to_end(robot: Robot, quick: bool = False) -> list[BenchResult]:
             f"{sim_s:.2f} s simulated ({outcome_reason}), {sim_s / wall:.2g}x real time; "
             f"bare floor = {sim_s:.2f} s x 1000 x {step * 1e6:.1f} us (the bare 1 kHz step, "
             "timed before and after the runs: the least); "
-            f"fresh process: imports, GA, run, checks, files, plots; CPU {cli_cpu:.1f} s",
+            f"fresh process: imports, GA, run, checks, files, plots; CPU {cli_cpu:.1f} s; "
+            + (
+                "not bound to one core (no CPU affinity here)"
+                if core is None
+                else f"on core {core}"
+            ),
         )
     )
     for integrator, (tr, run_wall, files_wall, ga, target_ga, run_cpu, files_cpu) in phases.items():
