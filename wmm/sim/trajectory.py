@@ -63,7 +63,8 @@ class Trajectory:
         energy: (N,) kinetic plus potential energy [J].
         status: how the run ended (:class:`RunStatus`).
         reason: why the run ended, in words naming the quantity at fault.
-        steps: integrator steps taken.
+        steps: the run's length in steps of ``dt``: the reference integrator's steps (the
+            adaptive integrator's own, fewer and longer, are in ``extras``).
         wall_time: [s] wall-clock time of the run.
         dt: [s] integrator step.
         control_period: [s] controller period.
