@@ -119,6 +119,14 @@ class StageKernel {
     law_ = nv_ == TASK;  // a redundant robot's law needs set_null()
   }
 
+  // The damped inverse of a square J (nv == 5) where sigma_min(J) < sigma_threshold:
+  // lambda^2 = lambda_max^2 (1 - (sigma_min / sigma_threshold)^2) (wmm.model.dls
+  // variable_damping) and v_dot = J^T (J J^T + lambda^2 I)^-1 rhs (damped_least_squares,
+  // method "cholesky"), as ComputedTorqueController._law. Until this is called (or with a
+  // negative value) those states are handed back to the Python path, as before 0.3.0; a
+  // redundant robot's damped states always are.
+  void set_damping(double lambda_max2) { lam_max2_ = lambda_max2; }
+
   // The terms of a redundant robot's law (nv > 5): the null-space motion
   // v0 = -null_damping v, v0[2:] -= null_stiffness (q_arm - rest)
   //                                 + limit_stiffness (q_arm - clip(q_arm, limit_lo, limit_hi)),
@@ -304,7 +312,8 @@ class StageKernel {
     VectorXd v_dot_c;
     bool saturated = false;
     VectorXd t;
-    if (!law(q, v, Xd, Xd_dot, Xd_ddot, s, false, X_dot, e, e_dot, v_dot_c, t, saturated))
+    double lam2 = 0.0;
+    if (!law(q, v, Xd, Xd_dot, Xd_ddot, s, false, X_dot, e, e_dot, v_dot_c, t, saturated, lam2))
       return false;
     tau = t;
     return plant(q, v, t, yd);
@@ -313,9 +322,10 @@ class StageKernel {
   // ComputedTorqueController.compute at y with the reference (X_d, Xd_dot, Xd_ddot): the
   // measured law (the SVD of J for sigma_min and the manipulability) and, for a redundant
   // robot with hard limits, the held joints decided (only where none would be held: the
-  // call returns None otherwise, and where sigma_min is below the threshold). Writes the
-  // closed loop's rate into yd and returns (tau, X_dot, e, e_dot, v_dot, sigma_min,
-  // manipulability, saturated).
+  // call returns None otherwise, and where sigma_min is below the threshold, unless
+  // set_damping() serves the square law there). Writes the closed loop's rate into yd and
+  // returns (tau, X_dot, e, e_dot, v_dot, sigma_min, manipulability, saturated, lambda^2),
+  // without lambda^2 where set_damping() was not called.
   nb::object control(const VecRef& y, const VecRef& Xd, const VecRef& Xd_dot,
                      const VecRef& Xd_ddot, Eigen::Ref<VectorXd> yd) {
     if (!law_) return nb::none();
@@ -327,17 +337,26 @@ class StageKernel {
     double manip = 1.0;
     for (Eigen::Index k = 0; k < sv.size(); ++k) manip *= sv[k];
     const double sigma_min = sv[sv.size() - 1];
+    if (!std::isfinite(manip) || !std::isfinite(sigma_min)) return nb::none();
     // variable_damping: lambda > 0 (the damped inverse, Python's) exactly when sigma_min < thr
-    if (!(sigma_min >= thr_) || !std::isfinite(manip)) return nb::none();
+    double lam2 = 0.0;
+    if (!(sigma_min >= thr_)) {
+      if (!damps()) return nb::none();
+      lam2 = damping(sigma_min);
+    }
     Eigen::Matrix<double, TASK, 1> X_dot, e, e_dot;
     VectorXd v_dot_c, t;
     bool saturated = false;
-    if (!law(q, v, Xd, Xd_dot, Xd_ddot, 0.0, true, X_dot, e, e_dot, v_dot_c, t, saturated))
+    if (!law(q, v, Xd, Xd_dot, Xd_ddot, 0.0, true, X_dot, e, e_dot, v_dot_c, t, saturated, lam2))
       return nb::none();
     if (!plant(q, v, t, yd)) return nb::none();
+    if (lam_max2_ < 0.0)  // set_damping() not called: 0.2.0's tuple, for a wmm that reads it
+      return nb::make_tuple(owned(std::move(t)), owned(VectorXd(X_dot)), owned(VectorXd(e)),
+                            owned(VectorXd(e_dot)), owned(std::move(v_dot_c)), sigma_min,
+                            manip, saturated);
     return nb::make_tuple(owned(std::move(t)), owned(VectorXd(X_dot)), owned(VectorXd(e)),
                           owned(VectorXd(e_dot)), owned(std::move(v_dot_c)), sigma_min, manip,
-                          saturated);
+                          saturated, lam2);
   }
 
  private:
@@ -348,7 +367,7 @@ class StageKernel {
   bool law(const Q& q, const V& v, const VecRef& Xd, const VecRef& Xd_dot,
            const VecRef& Xd_ddot, double s, bool decide, Eigen::Matrix<double, TASK, 1>& X_dot,
            Eigen::Matrix<double, TASK, 1>& e, Eigen::Matrix<double, TASK, 1>& e_dot,
-           VectorXd& v_dot_c, VectorXd& t, bool& saturated) {
+           VectorXd& v_dot_c, VectorXd& t, bool& saturated, double& lam2) {
     Eigen::Matrix<double, TASK, 1> xd, xdd;
     const Eigen::Matrix<double, TASK, 1> a = Xd_ddot;
     if (s == 0.0) {
@@ -367,9 +386,17 @@ class StageKernel {
       Eigen::Matrix<double, TASK, TASK> G = J_ * J_.transpose();
       G.diagonal().array() -= thr2_;
       Eigen::LLT<Eigen::Matrix<double, TASK, TASK>> llt(G);
-      if (llt.info() != Eigen::Success) return false;
-    }
-    if (!redundant_) {
+      lam2 = 0.0;
+      if (llt.info() != Eigen::Success) {  // Python: the SVD's sigma_min, variable_damping
+        if (!damps()) return false;
+        const double sigma_min = Eigen::JacobiSVD<MatrixXd>(MatrixXd(J_)).singularValues().minCoeff();
+        if (!std::isfinite(sigma_min)) return false;
+        lam2 = sigma_min < thr_ ? damping(sigma_min) : 0.0;
+      }
+    }  // control() (decide) passes the lambda^2 of its own SVD
+    if (!redundant_ && lam2 > 0.0) {
+      if (!dls(J_, rhs, lam2, VectorXd::Zero(nv_), v_dot_c)) return false;
+    } else if (!redundant_) {
       const Eigen::Matrix<double, TASK, TASK> Jsq = J_;
       const Eigen::PartialPivLU<Eigen::Matrix<double, TASK, TASK>> lu(Jsq);
       v_dot_c = lu.solve(rhs);
@@ -515,6 +542,14 @@ class StageKernel {
     for (size_t k = 0; k < arm_iv_.size(); ++k) Ja.col(k) = Jf_.col(arm_iv_[k]).head<3>();
   }
 
+  // Whether the damped square law is served here (set_damping; never for a redundant robot).
+  bool damps() const { return !redundant_ && lam_max2_ >= 0.0; }
+  // wmm.model.dls.variable_damping at sigma_min < sigma_threshold.
+  double damping(double sigma_min) const {
+    const double r = sigma_min / thr_;
+    return lam_max2_ * (1.0 - r * r);
+  }
+
   // damped_least_squares(J, b, lam2, null=x0, method="cholesky") of wmm.model.dls.
   static bool dls(const Eigen::Matrix<double, TASK, Eigen::Dynamic>& J,
                   const Eigen::Matrix<double, TASK, 1>& b, double lam2, const VectorXd& x0,
@@ -621,6 +656,7 @@ class StageKernel {
   VectorXd kp_, kv_, lim_;
   MatrixXd Binv_, B_;
   double thr_ = 0.0, thr2_ = 0.0;
+  double lam_max2_ = -1.0;  // < 0: the damped square law handed back (set_damping)
   bool clip_ = false, has_Binv_ = false, has_B_ = false, law_ = false;
   // a redundant robot's law (set_null, set_state)
   bool redundant_ = false, hard_ = false, has_rest_ = false, any_held_ = false;
@@ -905,7 +941,7 @@ class FieldKernel {
 
 NB_MODULE(wmm_accel, m) {
   m.doc() = "wmm's closed-loop stage evaluation in one compiled call (wmm.model.compiled)";
-  m.attr("__version__") = "0.2.0";
+  m.attr("__version__") = "0.3.0";
   // The Pinocchio the module was compiled against: wmm uses it only with the same version
   // (the model comes as Pinocchio's text archive).
   m.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;
@@ -916,6 +952,7 @@ NB_MODULE(wmm_accel, m) {
                     double, double, double, double>())
       .def("set_law", &StageKernel::set_law)
       .def("set_null", &StageKernel::set_null)
+      .def("set_damping", &StageKernel::set_damping)
       .def("set_state", &StageKernel::set_state)
       .def("set_arm_columns", &StageKernel::set_arm_columns)
       .def("set_elements", &StageKernel::set_elements)

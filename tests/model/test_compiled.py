@@ -134,24 +134,56 @@ def test_a_redundant_law_without_its_rest_posture_is_left_to_python(tiago):
 
 
 @needs_compiled
-def test_compiled_stage_hands_back_where_the_law_damps_or_clips(paper_robot):
+def test_compiled_stage_damps_and_clips_as_the_python_law(paper_robot, rng):
     """sigma_min below the threshold (the arm stretched: a singularity) is the damped
-    inverse's branch: the compiled call returns False. A torque past its limit is clipped
-    as the Python law clips it."""
-    ctrl = ComputedTorqueController(paper_robot)
+    inverse's branch (wmm-accel 0.3.0): the compiled stage and compute() give the Python
+    law's torque and output to round-off there, lambda and the damped flag included; with
+    the damped branch turned off (``set_damping(-1)``, as 0.2.0 had it) the stage is handed
+    back. A torque past its limit is clipped as the Python law clips it."""
+    ctrl, python = ComputedTorqueController(paper_robot), ComputedTorqueController(paper_robot)
     fast = ctrl.compiled_stage()
-    q = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # elbow straight: the arm's singularity
+    kernel = RobotKernel(paper_robot)
+    nq = paper_robot.nq
+    damped = 0
+    # the elbow from straight (singular) out to 0.3 rad, where sigma_min passes the threshold
+    for elbow in (0.0, 1e-4, 0.01, 0.03, 0.06, 0.1, 0.2, 0.3):
+        q = np.array([0.3, -0.2, 0.4, 0.5, 0.2, elbow])
+        y = np.concatenate([q, rng.uniform(-np.pi, np.pi, 2), rng.normal(0, 0.2, paper_robot.nv)])
+        X = paper_robot.task_position(q)
+        ref = TaskReference(
+            X + rng.normal(0, 0.02, 5), rng.normal(0, 0.1, 5), rng.normal(0, 0.3, 5)
+        )
+        want = python.compute(q, y[nq + 2 :], ref, y[nq : nq + 2])
+        damped += want.damped
+        for s in (0.0, 0.004):
+            yd, tau = np.empty(len(y)), np.empty(paper_robot.nv)
+            assert fast.rate(y, ref.X_d, ref.Xd_dot, ref.Xd_ddot, s, yd, tau), elbow
+            yd_p, tau_p = _python_stage(kernel, python, y, ref, s)
+            assert_close(tau, tau_p, atol=1e-9 * max(1.0, np.abs(tau_p).max()), what=f"tau {elbow}")
+            assert_close(yd, yd_p, atol=1e-8 * max(1.0, np.abs(yd_p).max()), what=f"rate {elbow}")
+        yd = np.empty(len(y))
+        r = fast.control(y, ref.X_d, ref.Xd_dot, ref.Xd_ddot, yd)
+        assert r is not None, elbow
+        got = ctrl.output_from_compiled(X, r)
+        assert got.damped == want.damped, elbow
+        assert got.damping == pytest.approx(want.damping, rel=1e-8, abs=1e-12), elbow
+        assert got.sigma_min == pytest.approx(want.sigma_min, rel=1e-8, abs=1e-15), elbow
+        for name in ("tau", "v_dot"):
+            a, b = getattr(got, name), getattr(want, name)
+            assert_close(a, b, atol=1e-9 * max(1.0, np.abs(b).max()), what=f"{name} {elbow}")
+    assert 4 <= damped < 8  # the damped states and an undamped one were compared
+    fast.set_damping(-1.0)  # the damped branch handed back, as wmm-accel 0.2.0 did
+    q = np.zeros(6)
     y = np.concatenate([q, np.zeros(2), np.zeros(paper_robot.nv)])
     X = paper_robot.task_position(q)
-    ref = TaskReference(X + 0.01, np.zeros(5), np.zeros(5))
     yd, tau = np.empty(len(y)), np.empty(paper_robot.nv)
-    assert not fast.rate(y, ref.X_d, ref.Xd_dot, ref.Xd_ddot, 0.0, yd, tau)
+    assert not fast.rate(y, X + 0.01, np.zeros(5), np.zeros(5), 0.0, yd, tau)
+    assert fast.control(y, X + 0.01, np.zeros(5), np.zeros(5), yd) is None
 
     limited = ComputedTorqueController(
         paper_robot, ControlParams(torque_limits=True), torque_limit=np.full(paper_robot.nv, 0.5)
     )
     fast = limited.compiled_stage()
-    kernel = RobotKernel(paper_robot)
     q = np.array([0.0, 0.0, 0.3, 0.1, 0.4, -1.0])
     y = np.concatenate([q, np.zeros(2), np.zeros(paper_robot.nv)])
     ref = TaskReference(paper_robot.task_position(q) + 0.05, np.zeros(5), np.zeros(5))
@@ -208,6 +240,17 @@ def test_a_step_in_one_call_is_the_step_a_stage_a_call(paper_robot, monkeypatch)
     another order, and the damped law near the singular set amplifies that round-off)."""
     import wmm.sim.adaptive as adaptive
 
+    # The damped stages handed back, as before wmm-accel 0.3.0 served them: the hand-backs
+    # in the middle of a step are what is compared.
+    stage = ComputedTorqueController.compiled_stage
+
+    def undamped_stage(self):
+        k = stage(self)
+        if k is not None:
+            k.set_damping(-1.0)
+        return k
+
+    monkeypatch.setattr(ComputedTorqueController, "compiled_stage", undamped_stage)
     q0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, -np.pi + 0.2])  # the arm folded: nearly singular
     X0 = paper_robot.task_position(q0)
     ref = LinearReference(X0, X0 + np.array([0.4, 0.3, 0.1, 0.3, 0.2]), speed=0.15)
@@ -289,8 +332,8 @@ def test_the_compiled_reference_filter_is_the_python_one_to_the_last_bit(paper_r
 @needs_compiled
 def test_compiled_control_is_compute(any_robot, rng):
     """StageKernel.control against ComputedTorqueController.compute on random states: the
-    same output to round-off where it serves (undamped, no joint to hold), None where the
-    Python law damps or holds a joint (TIAGo's states at an upper limit)."""
+    same output to round-off where it serves (no joint to hold; for TIAGo's wide J also
+    undamped), None where TIAGo's law damps or holds a joint (its states at an upper limit)."""
     robot = any_robot
     python, ctrl = ComputedTorqueController(robot), ComputedTorqueController(robot)
     kernel, fast = RobotKernel(robot), ctrl.compiled_stage()
@@ -311,13 +354,15 @@ def test_compiled_control_is_compute(any_robot, rng):
         held = robot.nv > 5 and bool(python._held[0].any())
         yd = np.empty(len(y))
         r = fast.control(y, ref.X_d, ref.Xd_dot, ref.Xd_ddot, yd)
-        if r is None:
+        if r is None:  # a wide J's damped inverse, a joint to hold, no rest posture yet
             handed_back += 1
-            assert want.damped or held or k == 0
+            assert (want.damped and robot.nv > 5) or held or k == 0
             continue
         served += 1
-        assert not want.damped and not held
+        assert not held and not (want.damped and robot.nv > 5)
         got = ctrl.output_from_compiled(X, r)
+        assert got.damped == want.damped
+        assert got.damping == pytest.approx(want.damping, rel=1e-8, abs=1e-12)
         for name in ("tau", "X_dot", "e", "e_dot", "v_dot"):
             a, b = getattr(got, name), getattr(want, name)
             assert_close(a, b, atol=1e-9 * max(1.0, np.abs(b).max()), what=name)

@@ -213,10 +213,12 @@ class ComputedTorqueController:
 
         The kernel evaluates :meth:`torque` away from singularities (``J^-1`` by LU for a
         square J; for a wide one the minimum-norm solve with the null-space motion and the
-        joints this controller holds at their limits), with the gains, threshold, limits
-        and ``B`` as they are now, and hands every other state back to the Python path (its
-        ``rate`` returns False: the damped inverse, a non-finite torque, no rest posture
-        yet). :meth:`compute` copies the rest posture and the held joints to it.
+        joints this controller holds at their limits) and, for a square J (wmm-accel 0.3.0),
+        near them too (the damped inverse of :func:`~wmm.model.dls.variable_damping`), with
+        the gains, threshold, limits and ``B`` as they are now, and hands every other state
+        back to the Python path (its ``rate`` returns False: a wide J's damped inverse, a
+        non-finite torque, no rest posture yet). :meth:`compute` copies the rest posture and
+        the held joints to it.
         """
         mro = type(self).__mro__
         below = mro[: mro.index(ComputedTorqueController)]  # the subclasses, if any
@@ -241,6 +243,8 @@ class ComputedTorqueController:
             np.asfortranarray(B),
             not np.array_equal(B, eye),
         )
+        if not self.redundant and hasattr(k, "set_damping"):  # wmm-accel >= 0.3.0
+            k.set_damping(float(self._lam_max2))
         if self.redundant:
             p = self.params
             k.set_null(
@@ -261,17 +265,20 @@ class ComputedTorqueController:
     def output_from_compiled(self, X: np.ndarray, result: tuple, t: float | None = None):
         """The :class:`~wmm.task.ControlOutput` of :meth:`compute` from the compiled kernel's
         ``control()`` (``result``: ``(tau, X_dot, e, e_dot, v_dot, sigma_min,
-        manipulability, saturated)`` at a state whose task position is ``X``), with
-        compute()'s logging and state: the kernel serves compute() only undamped and, for a
-        redundant robot, where no joint is to be held."""
-        tau, X_dot, e, e_dot, v_dot, sigma_min, manip, saturated = result
+        manipulability, saturated[, lambda^2])`` at a state whose task position is ``X``;
+        wmm-accel 0.2.0 gives no ``lambda^2``: it serves no damped state), with compute()'s
+        logging and state: the kernel serves compute() for a redundant robot only undamped
+        and where no joint is to be held."""
+        tau, X_dot, e, e_dot, v_dot, sigma_min, manip, saturated, *rest = result
+        lam2 = float(rest[0]) if rest else 0.0
+        damped = lam2 > 0.0
         if self.redundant and self.params.hard_limits:
             n = self.robot.n_arm
             self._held = (np.zeros(n, dtype=bool), np.zeros(n))
-        self._log_transitions(False, saturated, sigma_min, tau, t)
+        self._log_transitions(damped, saturated, sigma_min, tau, t)
         self._push_state()
         return ControlOutput(
-            tau, X, X_dot, e, e_dot, v_dot, sigma_min, manip, 0.0, False, saturated
+            tau, X, X_dot, e, e_dot, v_dot, sigma_min, manip, math.sqrt(lam2), damped, saturated
         )
 
     def _push_state(self) -> None:

@@ -228,7 +228,8 @@ def run_adaptive(
         """``(terms, output, rate)`` at a sample or step end, with the controller's logging
         (``keep_terms=False``: the caller has the terms at ``y_s`` and does not read the
         returned ones, which the compiled path then does not copy out)."""
-        if fast is not None:  # compute() compiled where it is undamped and holds no joint
+        # compute() compiled where it holds no joint (and, for a wide J, is undamped)
+        if fast is not None:
             yd = np.empty(n_y)
             r = fast.control(y_s, ref_s.X_d, ref_s.Xd_dot, ref_s.Xd_ddot, yd)
             if r is not None:
