@@ -60,10 +60,16 @@ class ShippedRuns:
         self._procs: list[subprocess.Popen] = []
         self._threads: list[threading.Thread] = []
         self._closed = False
+        #: The environment the runs get, taken once before any test runs: a run must not
+        #: see a variable a test sets meanwhile (monkeypatch's WMM_COMPILED=0), and a
+        #: process started with the environment inherited reads the C ``environ`` while the
+        #: main thread may change it (a run failed to start, "[Errno 14] Bad address").
+        self._env: dict[str, str] = {}
 
     def _prepare(self) -> None:
         if self._root is not None:
             return
+        self._env = dict(os.environ)
         self._root = Path(tempfile.mkdtemp(prefix="wmm-shipped-runs-"))
         for path in SCENARIOS:
             d = self._root / path.stem / "results"
@@ -89,7 +95,7 @@ class ShippedRuns:
                     stdout=subprocess.PIPE,
                     stderr=subprocess.PIPE,
                     text=True,
-                    env=None if env is None else {**os.environ, **env},
+                    env={**self._env, **(env or {})},
                 )
                 self._procs.append(proc)
             try:
