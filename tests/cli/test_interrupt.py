@@ -4,14 +4,17 @@ The delay sweeps wmm's start-up (imports of Pinocchio, trimesh and yourdfpy, the
 the scene, the target's GA) into the run; at every delay the program must print exactly
 ``wmm: interrupted`` and end by SIGINT (a shell's ``$?`` is 130), leaving no results
 folder and no temporary folder. The outcome does not depend on where the signal lands,
-so the test does not depend on the machine's speed or load; where the run has ended
-before the signal (a fast machine runs the paper's scenario in less than the longest
-delay: 3.4 s on the development machine of 2026-12-24), it must have ended complete:
-exit 0, the verdict, every file.
+so the test does not depend on the machine's speed or load. The runs take the Python path
+(``WMM_COMPILED=0``: 9-10 s on the development machine of 2026-12-24, where the compiled
+run ends 3 s after the ready line), so that the longest delay still lands in the
+simulation; a run that has ended before the signal anyway (a much faster machine) must
+have ended complete: exit 0, the verdict, every file. A run that exits 0 after the
+signal was sent to it (wmm ignoring the Ctrl-C) fails.
 """
 
 from __future__ import annotations
 
+import os
 import signal
 import time
 
@@ -41,12 +44,17 @@ DELAYS = (0.0, 0.02, 0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2, 3.
 def test_ctrl_c_anywhere_ends_by_sigint_with_one_line_and_writes_nothing(repo, tmp_path, delay):
     out = tmp_path / "results"
     proc, ready = spawn_wmm(
-        ["run", repo / "scenarios" / "imece2014.yaml", "--out", out, "--quiet"], cwd=tmp_path
+        ["run", repo / "scenarios" / "imece2014.yaml", "--out", out, "--quiet"],
+        cwd=tmp_path,
+        env={**os.environ, "WMM_COMPILED": "0"},
     )
     time.sleep(max(0.0, ready + delay - time.monotonic()))
-    proc.send_signal(signal.SIGINT)  # nothing is sent to a process that has ended
+    ended = proc.poll() is not None
+    if not ended:
+        proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=120)
-    if proc.returncode == 0:  # it ended before the signal: complete, as an uninterrupted run
+    if ended:  # it ended before the signal: complete, as an uninterrupted run
+        assert proc.returncode == 0, (proc.returncode, stdout, stderr)
         assert stdout.startswith("success: goal reached") and stderr == "", (stdout, stderr)
         assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
         assert {"summary.json", "trajectory.csv", *PLOT_FILES} <= {p.name for p in out.iterdir()}
