@@ -25,9 +25,10 @@ def run() -> None:  # pragma: no cover - the program; tested through subprocesse
     latch.keep()  # the handler stays to the end: no KeyboardInterrupt after main
     try:
         latch.arm()
-        from .cli import main
+        from . import cli
 
-        code = main()
+        cli.PROGRAM = True
+        code = cli.main()
         latch.disarm()
     except KeyboardInterrupt:  # landed outside main's own handling (its imports, its return)
         latch.disarm()
@@ -51,9 +52,10 @@ def _exit(code: int) -> None:  # pragma: no cover - the program; tested through 
     (Pinocchio's, matplotlib's, SciPy's): 0.15 to 0.2 s of a 4 s ``wmm run`` of the paper's
     scenario, measured (docs/performance.md, run 15). Here, when no thread but daemons is
     left, the ``atexit`` handlers run (the viewer's server, logging, multiprocessing's and
-    weakref finalizers), the streams are flushed (a failed flush exits with 120, as
-    CPython's), and the process ends at once. With another thread still running, the
-    interpreter's own exit waits for it as usual.
+    weakref finalizers), Python's streams are flushed (a failed flush turns a success into
+    120, Python's own code for it; a failure keeps its code), and the process ends at once
+    (C's stdio buffers are not flushed: nothing wmm runs writes to them). With another
+    thread still running, the interpreter's own exit waits for it as usual.
     """
     if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not _MAIN):
         sys.exit(code)

@@ -421,19 +421,26 @@ def _cmd_schema(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+#: Whether this process is the ``wmm`` program (``wmm.__main__.run`` sets it): then
+#: :func:`_imports` freezes what the imports made.
+PROGRAM = False
+
+
 @contextlib.contextmanager
 def _imports():
-    """A command's imports with the cyclic garbage collector paused, and the objects they made
-    frozen after (``gc.freeze``: left out of every later collection). The 120,000 objects
-    of the imports are not garbage, but each full collection during the run scanned them
-    all again: 0.12 s of collections in a run of the paper's scenario, 0.05 s with this
-    (docs/performance.md, run 15)."""
+    """A command's imports with the cyclic garbage collector paused and, in the ``wmm``
+    program, the objects they made frozen after (``gc.freeze``: left out of every later
+    collection). The 120,000 objects of the imports are not garbage, but each full
+    collection during the run scanned them all again: 0.12 s of collections in a run of the
+    paper's scenario, 0.05 s with this (docs/performance.md, run 15). Not where ``main()``
+    is called from Python: a freeze also keeps the garbage not yet collected, for good."""
     enabled = gc.isenabled()
     gc.disable()
     try:
         yield
     finally:
-        gc.freeze()
+        if PROGRAM:
+            gc.freeze()
         if enabled:
             gc.enable()
 

@@ -67,20 +67,40 @@ def test_a_failed_flush_exits_with_120_as_cpython_does():
     assert proc.returncode == 120, proc
 
 
-def test_run_imports_pause_the_collector_and_freeze_what_they_made():
-    from wmm.cli import _imports
+def test_run_imports_pause_the_collector_and_freeze_what_they_made_in_the_program(monkeypatch):
+    import wmm.cli as cli
 
     before = gc.get_freeze_count()
     assert gc.isenabled()
-    with _imports():
+    with cli._imports():  # main() called from Python: paused, nothing frozen
         assert not gc.isenabled()
         made = [[] for _ in range(100)]  # objects the collector tracks
     assert gc.isenabled()
-    assert gc.get_freeze_count() >= before + len(made)
+    assert gc.get_freeze_count() == before
+    monkeypatch.setattr(cli, "PROGRAM", True)  # the wmm program
+    with cli._imports():
+        more = [[] for _ in range(100)]
+    assert gc.get_freeze_count() >= before + len(made) + len(more)
     gc.unfreeze()  # the suite's own objects back into the collections
     gc.disable()
-    with _imports():
+    with cli._imports():
         pass
     assert not gc.isenabled()  # a collector the caller had paused stays paused
     gc.enable()
     gc.unfreeze()
+
+
+def test_the_program_marks_itself_and_main_from_python_does_not():
+    proc = _program(
+        """
+        import atexit, sys
+        import wmm.cli as cli
+        assert cli.main(["--version"]) == 0 and cli.PROGRAM is False
+        atexit.register(lambda: print("program:", cli.PROGRAM))
+        sys.argv = ["wmm", "--version"]
+        from wmm.__main__ import run
+        run()
+        """
+    )
+    assert proc.returncode == 0, proc
+    assert proc.stdout.endswith("program: True\n"), proc
