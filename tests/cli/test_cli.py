@@ -98,20 +98,31 @@ def test_scenes_generate_writes_valid_deterministic_files(tmp_path, capsys):
     assert "--count must be between 1 and 10000" in capsys.readouterr().err
 
 
+@pytest.mark.skipif(not hasattr(__import__("os"), "sched_getaffinity"), reason="Linux only")
 def test_the_end_to_end_section_binds_itself_to_one_core_and_back():
     import os
+    import threading
 
-    from wmm.bench.end_to_end import on_one_core
+    from wmm.bench.end_to_end import _threads, on_one_core
 
+    go = threading.Event()
+    other = threading.Thread(target=go.wait, daemon=True)  # a thread started before
+    other.start()
+    tid = other.native_id
     before = os.sched_getaffinity(0)
-    with on_one_core() as core:
-        assert os.sched_getaffinity(0) == {core} == {min(before)}
-        # a process it starts inherits the binding
-        out = subprocess.run(
-            [sys.executable, "-c", "import os; print(sorted(os.sched_getaffinity(0)))"],
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout
-        assert out.strip() == f"[{core}]"
-    assert os.sched_getaffinity(0) == before
+    try:
+        with on_one_core() as core:
+            assert os.sched_getaffinity(0) == {core} == {min(before)}
+            assert tid in _threads() and os.sched_getaffinity(tid) == {core}
+            # a process it starts inherits the binding
+            out = subprocess.run(
+                [sys.executable, "-c", "import os; print(sorted(os.sched_getaffinity(0)))"],
+                capture_output=True,
+                text=True,
+                check=True,
+            ).stdout
+            assert out.strip() == f"[{core}]"
+        assert os.sched_getaffinity(0) == before == os.sched_getaffinity(tid)
+    finally:
+        go.set()
+        other.join()

@@ -13,9 +13,9 @@ wmm-accel installed, the adaptive one again with its Python stages), split
 into its phases: the simulation loop (planner and GA calls during the motion
 included), the GA calls, the post-run checks and the files (summary, CSV, plots).
 
-The section runs **on one core**, as the issue's target is stated: this process, and so
-the ``wmm run`` it starts, is bound to the lowest core it may use for the section (Linux's
-CPU affinity; elsewhere it runs unbound and the row says so). The same results either way
+The section runs **on one core**, as the issue's target is stated: this process (each of
+its threads), and so the ``wmm run`` it starts, is bound to the lowest core it may use for
+the section (Linux's CPU affinity; elsewhere it runs unbound and the row says so). The same results either way
 on the development machine (docs/performance.md, run 15).
 
 The scenario file is the source checkout's (``scenarios/`` next to the package);
@@ -44,24 +44,40 @@ __all__ = ["PAPER_SCENARIO", "bench_end_to_end", "on_one_core"]
 PAPER_SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "imece2014.yaml"
 
 
+def _threads() -> list[int]:
+    """The ids of this process's threads (Linux: ``/proc/self/task``), or ``[0]``: this one."""
+    try:
+        return [int(t) for t in os.listdir("/proc/self/task")]
+    except (OSError, ValueError):
+        return [0]
+
+
 @contextlib.contextmanager
 def on_one_core():
     """This process, and the processes it starts, bound to one core within the block (the
-    lowest it may use); yields the core, or ``None`` where the affinity cannot be set (then
-    nothing changes). The affinity before is restored after."""
+    lowest it may use): each of its threads (OpenBLAS's pool too: Linux's affinity is a
+    thread's), and the threads and processes started meanwhile, which inherit it. Yields
+    the core, or ``None`` where the affinity cannot be set (then nothing changes). Each
+    thread's affinity before is restored after."""
     get = getattr(os, "sched_getaffinity", None)
-    before = get(0) if get is not None else None
-    core = min(before) if before else None
-    if core is not None:
+    before: dict[int, set[int]] = {}
+    core = None
+    if get is not None:
         try:
-            os.sched_setaffinity(0, {core})
+            before = {tid: get(tid) for tid in _threads()}
+            core = min(get(0))
+            for tid in before:
+                os.sched_setaffinity(tid, {core})
         except OSError:
             core = None
     try:
         yield core
     finally:
-        if core is not None:
-            os.sched_setaffinity(0, before)
+        for tid, cpus in before.items():
+            try:
+                os.sched_setaffinity(tid, cpus)
+            except OSError:  # a thread that has ended meanwhile
+                pass
 
 
 @contextlib.contextmanager
