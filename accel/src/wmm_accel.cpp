@@ -5,12 +5,17 @@
 //   (Eqs. 21-24 away from singularities: J^-1 by LU for a square task Jacobian; for a wide
 //   one the minimum-norm solve with the null-space motion and the held joints),
 //   RobotKernel.solve_reduced (Eq. 11 by Cholesky) and wmm.sim.Simulator.rate (Eq. 6)
-//   compute, with the same operations. Where the Python law would take another branch
-//   (sigma_min below the threshold, a non-finite torque, a mass matrix that is not
-//   positive definite) the call returns false and the caller evaluates the Python path:
-//   the compiled path never decides anything the Python path would decide differently.
-// * StageKernel.control: ComputedTorqueController.compute where it is undamped and holds
-//   no joint (the step ends and recorded samples of the adaptive integrator).
+//   compute, with the same operations; since 0.3.0, with set_damping(), also the damped
+//   inverse of a square task Jacobian below the singular-value threshold (the Python
+//   law's variable damping, J^T (J J^T + lambda^2 I)^-1 by Cholesky). Where the Python law
+//   would take another branch (a wide Jacobian below the threshold, a non-finite torque,
+//   a mass matrix that is not positive definite) the call returns false and the caller
+//   evaluates the Python path: the compiled path never decides anything the Python path
+//   would decide differently (but at round-off from the threshold, where sigma_min's SVDs
+//   differ in their last bits).
+// * StageKernel.control: ComputedTorqueController.compute where it holds no joint (and,
+//   for a wide Jacobian, is undamped): the step ends and recorded samples of the
+//   adaptive integrator.
 // * StageKernel.kinematics / repair: the genetic algorithm's per-candidate evaluations
 //   (wmm.redundancy.problem.PlacementProblem.kinematics, PlacementRepair._do).
 // * StageKernel.element_poses: the collision elements' world poses

@@ -233,15 +233,18 @@ def test_a_run_with_the_compiled_stages_is_the_python_run_to_round_off(paper_rob
 
 
 @needs_compiled
-def test_a_step_in_one_call_is_the_step_a_stage_a_call(paper_robot, monkeypatch):
+@pytest.mark.parametrize("damped", [True, False], ids=["damped-compiled", "damped-handed-back"])
+def test_a_step_in_one_call_is_the_step_a_stage_a_call(paper_robot, monkeypatch, damped):
     """StageKernel.dp_step (a whole step's stages in one call) against one call a stage, on a
-    start at the singular set, where stages go back to Python (the damped law): the same
-    steps and hand-backs, the states within 1e-7 (the stages' combination is summed in
-    another order, and the damped law near the singular set amplifies that round-off)."""
+    start at the singular set, where the damped law runs (compiled, or handed back to
+    Python): the same steps and hand-backs, the states within 1e-7 (the stages'
+    combination is summed in another order, and the damped law near the singular set
+    amplifies that round-off)."""
     import wmm.sim.adaptive as adaptive
 
-    # The damped stages handed back, as before wmm-accel 0.3.0 served them: the hand-backs
-    # in the middle of a step are what is compared.
+    # With the damped stages handed back, as before wmm-accel 0.3.0 served them, the
+    # hand-backs in the middle of a step are compared; with them compiled, the damped
+    # stages within one call.
     stage = ComputedTorqueController.compiled_stage
 
     def undamped_stage(self):
@@ -250,7 +253,8 @@ def test_a_step_in_one_call_is_the_step_a_stage_a_call(paper_robot, monkeypatch)
             k.set_damping(-1.0)
         return k
 
-    monkeypatch.setattr(ComputedTorqueController, "compiled_stage", undamped_stage)
+    if not damped:
+        monkeypatch.setattr(ComputedTorqueController, "compiled_stage", undamped_stage)
     q0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, -np.pi + 0.2])  # the arm folded: nearly singular
     X0 = paper_robot.task_position(q0)
     ref = LinearReference(X0, X0 + np.array([0.4, 0.3, 0.1, 0.3, 0.2]), speed=0.15)
@@ -260,7 +264,11 @@ def test_a_step_in_one_call_is_the_step_a_stage_a_call(paper_robot, monkeypatch)
         monkeypatch.setattr(adaptive, "COMPILED_STEP", one_call)
         runs[one_call] = Simulator(paper_robot, params=params).run(ref, q0)
     a, b = runs[True], runs[False]
-    assert a.extras["python_stages"] == b.extras["python_stages"] > 0
+    if damped:
+        assert a.extras["python_stages"] == b.extras["python_stages"] == 0
+        assert a.damped.any()  # the damped law ran, compiled
+    else:
+        assert a.extras["python_stages"] == b.extras["python_stages"] > 0
     for key in ("accepted_steps", "rejected_steps", "evaluations"):
         assert a.extras[key] == b.extras[key], key
     for name in ("q", "v", "X", "e"):
