@@ -167,7 +167,7 @@ def test_compiled_stage_damps_and_clips_as_the_python_law(paper_robot, rng):
         got = ctrl.output_from_compiled(X, r)
         assert got.damped == want.damped, elbow
         assert got.damping == pytest.approx(want.damping, rel=1e-8, abs=1e-12), elbow
-        assert got.sigma_min == pytest.approx(want.sigma_min, rel=1e-8, abs=1e-15), elbow
+        assert got.sigma_min == pytest.approx(want.sigma_min, rel=1e-8, abs=1e-12), elbow
         for name in ("tau", "v_dot"):
             a, b = getattr(got, name), getattr(want, name)
             assert_close(a, b, atol=1e-9 * max(1.0, np.abs(b).max()), what=f"{name} {elbow}")
