@@ -216,7 +216,7 @@ class RunSummary:
             )
         lines.append(
             f"  {self.ga_calls} GA calls, {self.sim_time_s:.2f} s simulated in "
-            f"{self.wall_time_s:.1f} s ({self.steps} steps"
+            f"{self.wall_time_s:.1f} s ({self.samples} samples"
             f"{', compiled stages' if self.kernel == 'compiled' else ''}){where}"
         )
         return "\n".join(lines)
