@@ -15,8 +15,8 @@ included), the GA calls, the post-run checks and the files (summary, CSV, plots)
 
 The section runs **on one core**, as the issue's target is stated: this process (each of
 its threads), and so the ``wmm run`` it starts, is bound to the lowest core it may use for
-the section (Linux's CPU affinity; elsewhere it runs unbound and the row says so). The same results either way
-on the development machine (docs/performance.md, run 15).
+the section (Linux's CPU affinity; elsewhere it runs unbound and the row says so). The
+same results either way on the development machine (docs/performance.md, run 15).
 
 The scenario file is the source checkout's (``scenarios/`` next to the package);
 an installed wheel has none and the section says so.
