@@ -458,6 +458,41 @@ def test_clearance_matches_report_and_batch(paper_robot, paper_geometry, rng):
     assert_close(scene.clearances(paper_geometry, Q), batch, atol=0.0, what="deterministic")
 
 
+def _swept_path(robot, rng, waypoints, rows):
+    """A smooth path through ``waypoints`` random configurations, ``rows`` samples."""
+    Q = np.array([robot.random_configuration(rng, platform_box=3.0) for _ in range(waypoints)])
+    s = np.linspace(0.0, waypoints - 1.0, rows)
+    return np.column_stack([np.interp(s, np.arange(waypoints), Q[:, j]) for j in range(Q.shape[1])])
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_paths_clearances_are_the_traversals_with_fewer_pairs(paper_robot, seed, monkeypatch):
+    """Along a path (a run's samples), Scene.clearances computes only the pairs its motion
+    bound leaves in doubt (issue 13): the same numbers, bit for bit, as the traversal at each
+    row (Scene.clearance), the nearest pair changing along the way and contacts on it, with
+    a quarter of the brute-force pairs or fewer."""
+    rng = np.random.default_rng(seed)
+    geometry = RobotGeometry(paper_robot)
+    scene = random_scene(rng, 30, half_width=4.0)
+    Q = _swept_path(paper_robot, rng, 6, 400)
+    calls = []
+    real = fcl.distance
+    monkeypatch.setattr(fcl, "distance", lambda *a: calls.append(1) or real(*a))
+    swept = scene.clearances(geometry, Q)
+    pairs = len(calls)
+    monkeypatch.setattr(fcl, "distance", real)
+    np.testing.assert_array_equal(geometry.q, Q[-1])  # left at the last row
+    per_row = np.array([scene.clearance(geometry, q) for q in Q])
+    np.testing.assert_array_equal(swept, per_row)
+    nearest = {
+        (r.nearest_body, r.nearest_obstacle)
+        for r in (scene.distances(geometry, q, np.inf) for q in Q[::10])
+    }
+    assert len(nearest) >= 3, nearest  # the bound was tested where the nearest pair changes
+    assert (swept <= 0.0).any() and (swept > 0.0).any()  # contacts and clear rows
+    assert pairs < 0.25 * len(Q) * len(geometry.elements) * len(scene), pairs
+
+
 def test_empty_scene_and_far_obstacles(paper_robot, paper_geometry):
     q = paper_robot.neutral_configuration()
     empty = Scene([])

@@ -72,6 +72,10 @@ DEFAULT_EXACT_DEPTH_LIMIT = 0.05
 _BLOCK_ROWS = 4096
 #: Bound [m] of the second, collision-only pass of :meth:`Scene.clearance`.
 _CONTACT_BOUND = 1e-9
+#: [m] how far beyond the least distance computed at a row a pair's lower bound must be
+#: for :meth:`Scene._swept_clearances` to leave it: five times GJK's worst error seen
+#: (module docstring), so that no pair GJK would put nearer is left.
+_SWEPT_MARGIN = 1e-3
 
 
 def _check_max_distance(max_distance: float) -> float:
@@ -461,7 +465,9 @@ class Scene:
     def clearances(
         self, geometry: RobotGeometry, Q: np.ndarray, max_distance: float = math.inf
     ) -> np.ndarray:
-        """(N,) :meth:`clearance` [m] at each row of ``Q`` (N, nq), e.g. a GA population.
+        """(N,) :meth:`clearance` [m] at each row of ``Q`` (N, nq), e.g. a GA population, or a
+        run's samples: without a bound, the rows' motion spares the pairs it keeps far
+        (:meth:`_swept_clearances`, the same numbers).
 
         Raises:
             ConfigurationError: ``Q`` is not (N, nq) or has non-finite entries.
@@ -477,16 +483,15 @@ class Scene:
         out = np.empty(len(Q))
         if len(Q) == 0:
             return out
+        if not (math.isfinite(max_distance) or not self.obstacles):
+            # the screen cannot answer an unbounded query among obstacles
+            return self._swept_clearances(geometry, Q, out)
         # The poses of a block of rows, one screen over all of them, FCL for the rows it
         # leaves; in blocks, so that a long run's samples need no more than a few MB.
-        screen = math.isfinite(max_distance) or not self.obstacles
         for start in range(0, len(Q), _BLOCK_ROWS):
             block = Q[start : start + _BLOCK_ROWS]
             R, t = geometry.element_poses_rows(block)  # checks each row
-            if screen:
-                clear = self._clear_of(t, geometry.element_radii, max_distance)
-            else:  # the screen cannot answer an unbounded query among obstacles
-                clear = np.zeros(len(block), dtype=bool)
+            clear = self._clear_of(t, geometry.element_radii, max_distance)
             self.screened += int(clear.sum())
             out[start : start + len(block)][clear] = max_distance
             for i in np.flatnonzero(~clear):
@@ -494,4 +499,82 @@ class Scene:
                 out[start + i] = self._clearance(geometry, max_distance)
         if clear[-1]:  # leave the geometry placed at the last row, as a query at it does
             geometry.place(block[-1], R[-1], t[-1])
+        return out
+
+    def _swept_clearances(
+        self, geometry: RobotGeometry, Q: np.ndarray, out: np.ndarray
+    ) -> np.ndarray:
+        r"""The unbounded :meth:`clearances` of the rows of ``Q``, narrow phase per pair where
+        the rows' motion leaves a pair in doubt (issue 13: a run's samples, 38 -> 12 us a row).
+
+        An element moved from pose :math:`(R, t)` to :math:`(R', t')` has moved each of its
+        points by at most :math:`\delta = |t' - t| + \lVert R' - R \rVert_F\, r`, ``r`` its
+        :attr:`~RobotGeometry.element_radii` ball, so a pair's distance, ``d`` at the row where
+        it was last computed, is at least ``d - sum(delta)`` now (the obstacles are static).
+        Each row computes the pairs in the order of these bounds, and stops at the first whose
+        bound is :data:`_SWEPT_MARGIN` beyond the least distance computed at the row: none of
+        the pairs left can be nearer, also with GJK's errors (module docstring). The pairs,
+        the order (obstacle, element) and the request are those of FCL's traversal in
+        :meth:`clearance`: the same numbers (tests/collision/test_scene.py). A row with a
+        pair in contact (FCL's ``-1``) takes :meth:`clearance`'s own path and computes every
+        pair again at the next row."""
+        elements = [e.object for e in geometry.elements]
+        obstacles, request = self._objects, self._request_unsigned
+        m = len(obstacles)
+        radii = np.asarray(geometry.element_radii, dtype=float)
+        # at[e, o] - cumulative[e] at a row: the lower bound of pair (e, o)'s distance there
+        # (-inf: not computed)
+        at = np.full((len(elements), m), -math.inf)
+        swept = np.zeros(len(elements))
+        previous = None
+        row = None  # (q, R, t) of the row at hand
+        try:
+            for start in range(0, len(Q), _BLOCK_ROWS):
+                block = Q[start : start + _BLOCK_ROWS]
+                R, t = geometry.element_poses_rows(block)  # checks each row
+                if previous is not None:  # the motion from the last block's last row
+                    R = np.concatenate([previous[0][None], R])
+                    t = np.concatenate([previous[1][None], t])
+                moved = np.linalg.norm(t[1:] - t[:-1], axis=2) + radii * np.linalg.norm(
+                    (R[1:] - R[:-1]).reshape(len(t) - 1, len(elements), 9), axis=2
+                )
+                cumulative = np.empty((len(t), len(elements)))
+                cumulative[0] = swept
+                np.cumsum(moved, axis=0, out=cumulative[1:])
+                cumulative[1:] += swept
+                if previous is not None:
+                    R, t, cumulative = R[1:], t[1:], cumulative[1:]
+                for i in range(len(block)):
+                    now = cumulative[i]
+                    bound = (at - now[:, None]).ravel()
+                    best = math.inf
+                    fresh: set[int] = set()
+                    Ri, ti = R[i], t[i]
+                    row = (block[i], Ri, ti)
+                    contact = False
+                    for pair in np.argsort(bound, kind="stable").tolist():
+                        if bound[pair] - _SWEPT_MARGIN >= best:
+                            break
+                        e, o = divmod(pair, m)
+                        obj = elements[e]
+                        if e not in fresh:
+                            obj.setRotation(Ri[e])
+                            obj.setTranslation(ti[e])
+                            fresh.add(e)
+                        d = fcl.distance(obstacles[o], obj, request, fcl.DistanceResult())
+                        if d <= 0.0:
+                            contact = True
+                            break
+                        at[e, o] = d + now[e]
+                        best = min(best, d)
+                    if contact:
+                        geometry.place(*row)
+                        best = self._clearance(geometry, math.inf)
+                        at[:] = -math.inf
+                    out[start + i] = best
+                swept = cumulative[-1]
+                previous = (R[-1], t[-1])
+        finally:  # every element placed at the last row reached, as a query at it leaves them
+            if row is not None:
+                geometry.place(*row)
         return out
