@@ -625,14 +625,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             bar.refresh()
 
     try:
-        records = run_sweep(
-            spec,
-            out,
-            workers=args.workers,
-            cluster=args.cluster,
-            retry_failed=args.retry_failed,
-            progress=progress,
-        )
+        with _logging_beside(bar):
+            records = run_sweep(
+                spec,
+                out,
+                workers=args.workers,
+                cluster=args.cluster,
+                retry_failed=args.retry_failed,
+                progress=progress,
+            )
     finally:
         if bar is not None:
             bar.close()
@@ -640,6 +641,16 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     ok = sum(1 for r in records.values() if r["success"])
     print(f"{len(records)} runs, {ok} succeeded; report: {report}")
     return EXIT_OK
+
+
+def _logging_beside(bar):
+    """While ``bar`` (tqdm) is drawn, log lines are written above it, not into it (the
+    workers' warnings, wmm.logrelay); no bar: logging as it is."""
+    if bar is None:
+        return contextlib.nullcontext()
+    from tqdm.contrib.logging import logging_redirect_tqdm
+
+    return logging_redirect_tqdm()
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:

@@ -251,3 +251,32 @@ def test_failure_causes_are_the_same_for_every_method(reason, cause):
     rec = {"success": False, "status": "done", "reason": reason, "failures": []}
     assert failure_cause(rec) == cause
     assert failure_cause({**rec, "success": True}) is None
+
+
+def test_a_workers_warnings_are_shown_once_above_the_bar(tmp_path):
+    """TIAGo's URDF has two antenna inertias no rigid body can have (wmm.model.urdf_info
+    warns once per process). A sweep of TIAGo scenes on two workers, generated on two
+    processes, shows each warning once, on a line of its own: the workers return what they
+    log (wmm.logrelay) and the sweep logs it above its progress bar."""
+    import subprocess
+    import sys
+
+    spec = tmp_path / "tiago.yaml"
+    spec.write_text(
+        "name: tiago-warnings\n"
+        "scenarios:\n  - generate: {count: 2, seed: 20261216, robot: tiago}\n"
+        "methods:\n  paper: {planner: {guide: none}}\n"
+        "overrides: {simulation: {duration: 0.2}}\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-m", "wmm", "sweep", str(spec), "--out", str(tmp_path / "out"),
+         "--workers", "2"],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert proc.returncode == EXIT_OK, proc.stderr
+    lines = proc.stderr.splitlines()
+    for link in ("base_antenna_left_link", "base_antenna_right_link"):
+        said = [ln for ln in lines if f"link '{link}' has an inertia" in ln]
+        assert len(said) == 1, proc.stderr
+        assert said[0].startswith("WARNING wmm.model.urdf_info: "), said  # not after the bar
+    assert "2 runs, " in proc.stdout

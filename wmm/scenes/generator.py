@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ModelError, PlanningError, ScenarioError, WmmError
+from ..logrelay import captured, replay
 from ..model.robot import Robot
 from ..planning.route import (
     RouteParams,
@@ -314,11 +315,26 @@ def _generate_parallel(
     from concurrent.futures import ProcessPoolExecutor
 
     indices = range(start_index, start_index + count)
+    out = []
     with ProcessPoolExecutor(max_workers=min(workers, count)) as pool:
         parts = pool.map(
-            generate, [1] * count, [seed] * count, [robot] * count, [params] * count, indices
+            _generate_logged,
+            [1] * count,
+            [seed] * count,
+            [robot] * count,
+            [params] * count,
+            indices,
         )
-        return [scene for part in parts for scene in part]
+        for part, log in parts:
+            replay(log)  # each worker's warnings, once (wmm.logrelay)
+            out.extend(part)
+    return out
+
+
+def _generate_logged(*args) -> tuple[list[dict], list]:
+    """:func:`generate` in a worker: its scenes and what it logged (:mod:`wmm.logrelay`)."""
+    with captured() as log:
+        return generate(*args), log
 
 
 _ORDER = (

@@ -19,6 +19,7 @@ from typing import Any, NamedTuple
 
 from ..atomic import atomic_write_text
 from ..errors import OutputError
+from ..logrelay import replay
 from .pool import Task, TaskResult, run_tasks
 from .spec import Run, SweepSpec
 
@@ -132,6 +133,8 @@ def run_sweep(
 
     def finished(result: TaskResult) -> None:
         run = wanted[result.key]
+        if isinstance(result.value, dict):
+            replay(result.value.get("log"))  # the worker's warnings, once (wmm.logrelay)
         rec = _record(run, result)
         atomic_write_text(folder / RUNS / f"{run.key}.json", json.dumps(rec, indent=1) + "\n")
         have[run.key] = rec

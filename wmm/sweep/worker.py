@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import WmmError
+from ..logrelay import captured
 
 __all__ = ["obstacle_density", "run_one"]
 
@@ -56,9 +57,18 @@ def run_one(payload: dict[str, Any]) -> dict[str, Any]:
         payload: ``{"scenario": record}``.
 
     Returns:
-        ``{"summary": summary.json's content, "measures": {...}}``, or
-        ``{"refused": message, "measures": {...}}`` for a scenario refused before the run.
+        ``{"summary": summary.json's content, "measures": {...}, "log": [...]}``, or
+        ``{"refused": message, "measures": {...}, "log": [...]}`` for a scenario refused
+        before the run; ``log``: what wmm logged at ``WARNING`` or above meanwhile
+        (:mod:`wmm.logrelay`: the caller shows it, once).
     """
+    with captured() as log:
+        value = _run_one(payload)
+    value["log"] = log
+    return value
+
+
+def _run_one(payload: dict[str, Any]) -> dict[str, Any]:
     from ..scenario import Scenario, run_scenario
 
     t0 = time.perf_counter()
