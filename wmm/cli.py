@@ -426,6 +426,16 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 PROGRAM = False
 
 
+def _collect_no_more() -> None:
+    """In the ``wmm`` program, no cyclic garbage collection from here to its end: the files
+    and plots make matplotlib's short-lived cycles, 0.06-0.09 s of collections in a run of
+    the paper's scenario (docs/performance.md, run 16), and the process ends after them
+    without a collection anyway (``wmm.__main__._exit``). Not where ``main()`` is called
+    from Python: its caller's garbage would wait."""
+    if PROGRAM:
+        gc.disable()
+
+
 @contextlib.contextmanager
 def _imports():
     """A command's imports with the cyclic garbage collector paused and, in the ``wmm``
@@ -499,6 +509,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if viewer is not None:
             viewer.close()
     _latch.check()
+    _collect_no_more()
     html_writer = None
     if args.html or sc.outputs.html:
         from .viz import html_writer_for_outcome

@@ -104,3 +104,28 @@ def test_the_program_marks_itself_and_main_from_python_does_not():
     )
     assert proc.returncode == 0, proc
     assert proc.stdout.endswith("program: True\n"), proc
+
+
+def test_a_run_collects_no_more_after_the_simulation_in_the_program_only(tmp_path):
+    """``wmm run`` writes its files and plots without cyclic collections in the program (it
+    ends without one anyway); ``main()`` from Python leaves the collector as it found it."""
+    from helpers import free_scenario_text
+
+    scenario = tmp_path / "free.yaml"
+    scenario.write_text(free_scenario_text(extra="simulation: {duration: 0.2}\n"))
+    proc = _program(
+        f"""
+        import atexit, gc, sys
+        import wmm.cli as cli
+        run = ["run", {str(scenario)!r}, "--quiet", "--out"]
+        cli.main([*run, {str(tmp_path / "a")!r}])
+        print("from Python:", gc.isenabled())
+        atexit.register(lambda: print("program:", gc.isenabled()))
+        sys.argv = ["wmm", *run, {str(tmp_path / "b")!r}]
+        from wmm.__main__ import run
+        run()
+        """
+    )
+    assert proc.returncode in (0, 1), proc  # the goal is not reached in 0.2 s: exit 1
+    assert "from Python: True\n" in proc.stdout and proc.stdout.endswith("program: False\n"), proc
+    assert (tmp_path / "b" / "summary.json").is_file()
