@@ -52,7 +52,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "wmm"
 LAYERS: list[set[str]] = [
     {"errors", "interrupt"},
     {"validation"},
-    {"params", "resources", "signals", "meshes", "progress", "atomic", "wmm"},
+    {"params", "resources", "signals", "meshes", "progress", "atomic", "logrelay", "wmm"},
     {"model"},
     {"collision"},
     {"task"},

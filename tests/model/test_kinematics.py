@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 from helpers import assert_close, fd_derivative
 
+from wmm.errors import ConfigurationError
 from wmm.model import manipulability
 
 N_CONFIGS = 100
@@ -280,3 +281,21 @@ def test_eq6_one_definition(any_robot, rng):
             ]
         )
         assert_close(S @ [wr, wl], rates, atol=1e-14)
+
+
+def test_one_pass_and_unchecked_kinematics_are_the_checked_calls_bit_for_bit(any_robot, rng):
+    """``task_position_and_jacobian`` (one kinematics pass, the joint-limit guard's) and the
+    ``_unchecked`` variants give the numbers of the calls they stand for, to the last bit."""
+    for _ in range(200):
+        q = any_robot.random_configuration(rng, platform_box=3.0)
+        X, J = any_robot.task_position_and_jacobian(q)
+        np.testing.assert_array_equal(X, any_robot.task_position(q))
+        np.testing.assert_array_equal(J, any_robot.task_jacobian(q))
+        np.testing.assert_array_equal(
+            any_robot.arm_position_jacobian_unchecked(q), any_robot.arm_position_jacobian(q)
+        )
+        np.testing.assert_array_equal(
+            any_robot.velocity_map_unchecked(q), any_robot.velocity_map(q)
+        )
+    with pytest.raises(ConfigurationError, match="non-finite"):
+        any_robot.task_position_and_jacobian(np.full(any_robot.nq, np.nan))

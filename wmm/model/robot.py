@@ -481,7 +481,10 @@ class Robot:
     # ------------------------------------------------------------ kinematics
     def velocity_map(self, q: np.ndarray) -> np.ndarray:
         """(nq, nv) ``H(q)`` with ``q_dot = H(q) v``: Eq. (6) for the platform block."""
-        q = self.check_q(q)
+        return self.velocity_map_unchecked(self.check_q(q))
+
+    def velocity_map_unchecked(self, q: np.ndarray) -> np.ndarray:
+        """:meth:`velocity_map` without the checks of ``q`` (a float (nq,) array)."""
         H = np.zeros((self.nq, self.nv))
         H[0:3, 0:2] = self.drive.platform_matrix(q[2])
         H[3:, 2:] = np.eye(self.n_arm)
@@ -517,6 +520,18 @@ class Robot:
                 self.data.oMf[self.platform_frame_id].translation[:2],
             ]
         )
+
+    def task_position_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(X, J)``: :meth:`task_position` and :meth:`task_jacobian` at ``q`` from one
+        kinematics pass (the same numbers, to the last bit: the Jacobians' pass places the
+        frames as ``framesForwardKinematics`` does; tests/model/test_model.py)."""
+        qf = self.full_configuration(q)
+        J_ee, J_pc = self._frame_jacobians(qf)
+        oMf = self.data.oMf
+        X = np.concatenate(
+            [oMf[self.ee_frame_id].translation, oMf[self.platform_frame_id].translation[:2]]
+        )
+        return X, np.vstack([J_ee, J_pc]) @ self._H_local
 
     def _frame_jacobians(self, qf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         model, data = self.model, self.data
@@ -564,8 +579,11 @@ class Robot:
         fixed-base arm's position Jacobian (world-aligned axes) whose
         manipulability the paper's singularity avoidance is about.
         """
-        qf = self.full_configuration(q)
-        J_ee, _ = self._frame_jacobians(qf)
+        return self.arm_position_jacobian_unchecked(self.check_q(q))
+
+    def arm_position_jacobian_unchecked(self, q: np.ndarray) -> np.ndarray:
+        """:meth:`arm_position_jacobian` without the checks of ``q`` (a float (nq,) array)."""
+        J_ee, _ = self._frame_jacobians(self.full_configuration_unchecked(q))
         return J_ee[:, self._arm_iv]
 
     def ee_configuration_jacobian(self, q: np.ndarray) -> np.ndarray:

@@ -443,7 +443,7 @@ class PathGenerator:
         # The slack is at most half the clearance above the required: at the narrowest doors a
         # full slack left an influence zone a few centimetres deep (docs/planning.md).
         slack = min(p.passage_slack, 0.5 * max(c - route.required, 0.0))
-        rho_0 = float(np.clip(c - slack, route.required, self.field.params.rho_0))
+        rho_0 = min(max(c - slack, route.required), self.field.params.rho_0)  # np.clip's
         # Passages: the arm beside the platform must fit where the platform fits.
         self._lateral_max = max(c + 0.5 * route.width - rho_0 - p.passage_margin, 0.0)
         if self._final():

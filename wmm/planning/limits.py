@@ -49,7 +49,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..model.measures import manipulability
+from ..model.measures import svd_measures
 from ..model.robot import Robot
 from ..task import TASK_DIM
 
@@ -119,14 +119,32 @@ class LimitGuard:
         limited = ~robot.arm_continuous
         self._lo = np.where(limited, robot.arm_lower, -np.inf)
         self._hi = np.where(limited, robot.arm_upper, np.inf)
+        #: ``q.tobytes() -> (X, J^{-1})`` of the configurations of the call at hand.
+        self._known: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+    def _terms(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(X(q), J^{-1}(q))``: the task position and the (5, 5) inverse task Jacobian,
+        damped where J nears a singularity; from one kinematics pass
+        (:meth:`Robot.task_position_and_jacobian <wmm.Robot.task_position_and_jacobian>`) and
+        kept for the call at hand, which asks for some configurations more than once (issue
+        13: the same numbers; with the unchecked Jacobians of manipulability_gradient, 276 ->
+        200 us a call over the 6,831 calls of a generated scene's run)."""
+        key = q.tobytes()
+        known = self._known.get(key)
+        if known is None:
+            X, J = self.robot.task_position_and_jacobian(q)
+            U, s, Vt = np.linalg.svd(J)
+            thr = self.sigma_threshold
+            lam2 = thr * thr * max(0.0, 1.0 - (s[-1] / thr) ** 2) if s[-1] < thr else 0.0
+            known = X, (Vt.T * (s / (s * s + lam2))) @ U.T
+            if len(self._known) >= 16:  # a caller of configuration_at alone: kept small
+                self._known.clear()
+            self._known[key] = known
+        return known
 
     def _inverse(self, q: np.ndarray) -> np.ndarray:
         """(5, 5) ``J^{-1}``, damped where J nears a singularity."""
-        J = self.robot.task_jacobian(q)
-        U, s, Vt = np.linalg.svd(J)
-        thr = self.sigma_threshold
-        lam2 = thr * thr * max(0.0, 1.0 - (s[-1] / thr) ** 2) if s[-1] < thr else 0.0
-        return (Vt.T * (s / (s * s + lam2))) @ U.T
+        return self._terms(q)[1]
 
     def _inverse_arm_rows(self, q: np.ndarray) -> np.ndarray:
         """(n_arm, 5) ``[J^{-1}]_arm``, damped where J nears a singularity."""
@@ -140,12 +158,14 @@ class LimitGuard:
         singularity the manipulability is steep and curved, and the first-order joints
         overestimate it."""
         robot = self.robot
-        q_hat = q + robot.velocity_map(q) @ (self._inverse(q) @ (Z_p - robot.task_position(q)))
+        q = robot.check_q(q)
+        X, inverse = self._terms(q)
+        q_hat = q + robot.velocity_map_unchecked(q) @ (inverse @ (Z_p - X))
         q_hat[3:] = first
-        residual = Z_p - robot.task_position(q_hat)
+        residual = Z_p - self._terms(q_hat)[0]
         for _ in range(self.NEWTON_STEPS):
-            trial = q_hat + robot.velocity_map(q_hat) @ (self._inverse(q_hat) @ residual)
-            r_trial = Z_p - robot.task_position(trial)
+            trial = q_hat + robot.velocity_map_unchecked(q_hat) @ (self._inverse(q_hat) @ residual)
+            r_trial = Z_p - self._terms(trial)[0]
             if not r_trial @ r_trial < residual @ residual:  # a step across a singularity
                 break
             q_hat, residual = trial, r_trial
@@ -155,22 +175,28 @@ class LimitGuard:
         """``(w, dw/dtheta)`` of the arm at ``q``: the manipulability and its gradient over
         the arm joints (central differences, step :attr:`GRADIENT_STEP`)."""
         robot, h = self.robot, self.GRADIENT_STEP
-        w = manipulability(robot.arm_position_jacobian(q))
+        q = robot.check_q(q)
+        jacobian = robot.arm_position_jacobian_unchecked  # the rows below are q's: finite
+
+        def w_at(q_: np.ndarray) -> float:
+            return svd_measures(jacobian(q_)).manipulability  # manipulability(), unchecked
+
+        w = w_at(q)
         grad = np.empty(len(q) - 3)
         for j in range(len(grad)):
             qp, qm = q.copy(), q.copy()
             qp[3 + j] += h
             qm[3 + j] -= h
-            grad[j] = (
-                manipulability(robot.arm_position_jacobian(qp))
-                - manipulability(robot.arm_position_jacobian(qm))
-            ) / (2.0 * h)
+            grad[j] = (w_at(qp) - w_at(qm)) / (2.0 * h)
         return w, grad
 
     def __call__(self, q: np.ndarray, Z_p: np.ndarray, u: np.ndarray) -> GuardResult:
         """Bound the command ``u`` (5,) [m/s] at the robot's ``q`` and the planner's ``Z_p`` (5,)."""
-        A = self._inverse_arm_rows(q)
-        move = Z_p - self.robot.task_position(q)
+        q = self.robot.check_q(q)
+        self._known.clear()  # the kinematics of this call's configurations (_terms)
+        X, inverse = self._terms(q)
+        A = inverse[2:]
+        move = Z_p - X
         predicted = q[3:] + A @ move
         d_hi = self._hi - predicted
         d_lo = predicted - self._lo

@@ -18,6 +18,12 @@ import numpy as np
 __all__ = ["Route", "RoutePoint"]
 
 
+def _clip(x, lo, hi):
+    """``np.clip`` of one number without numpy's call (a route's queries make several an
+    update of the planner): ``min(max(x, lo), hi)``, the same result, NaN and ties included."""
+    return min(max(x, lo), hi)
+
+
 class RoutePoint(NamedTuple):
     """A place on the route.
 
@@ -99,8 +105,8 @@ class Route:
     # ------------------------------------------------------------- queries
     def at(self, s: float) -> RoutePoint:
         """The point at arc length ``s`` [m] (clamped to the route)."""
-        s = float(np.clip(s, 0.0, self.length))
-        k = int(np.clip(np.searchsorted(self.s, s, side="right") - 1, 0, len(self.s) - 2))
+        s = _clip(float(s), 0.0, self.length)
+        k = _clip(int(np.searchsorted(self.s, s, side="right")) - 1, 0, len(self.s) - 2)
         seg = self.s[k + 1] - self.s[k]
         t = 0.0 if seg <= 0.0 else (s - self.s[k]) / seg
         p = self.points[k] + t * (self.points[k + 1] - self.points[k])
@@ -115,10 +121,10 @@ class Route:
         around its last projection).
         """
         p = np.asarray(p, dtype=float)[:2]
-        s_min = float(np.clip(s_min, 0.0, self.length))
-        s_max = float(np.clip(s_max, s_min, self.length))
-        lo = int(np.clip(np.searchsorted(self.s, s_min, side="right") - 1, 0, len(self.s) - 2))
-        hi = int(np.clip(np.searchsorted(self.s, s_max, side="left"), lo + 1, len(self.s) - 1))
+        s_min = _clip(float(s_min), 0.0, self.length)
+        s_max = _clip(float(s_max), s_min, self.length)
+        lo = _clip(int(np.searchsorted(self.s, s_min, side="right")) - 1, 0, len(self.s) - 2)
+        hi = _clip(int(np.searchsorted(self.s, s_max, side="left")), lo + 1, len(self.s) - 1)
         a = self.points[lo:hi]
         b = self.points[lo + 1 : hi + 1]
         e = b - a
