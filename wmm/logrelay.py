@@ -5,16 +5,24 @@ A sweep's runs and a generate block's scenes run in other processes (:mod:`wmm.s
 antenna inertias (:mod:`wmm.model.urdf_info`, once per process), was printed by each worker
 on the terminal it shares, once per worker and into the middle of the caller's progress bar.
 Now the task collects it (:func:`captured`), returns it with its result, and the caller
-logs it (:func:`replay`) through its own handlers, each message once per process.
+logs it (:func:`replay`) through its own handlers, each message once per process (a second
+sweep in the same Python process shows a message it showed before no more, as the URDF's
+own warning is once per process).
 
 Records travel as ``(logger name, level, message)`` tuples: plain data that pickles
-wherever the result goes (a local worker's pipe, a Dask cluster).
+wherever the result goes (a local worker's pipe, a Dask cluster); a traceback attached to a
+record is not kept.
+
+Threads: a Dask worker runs several tasks at once, each in its own thread. A capture
+collects the records of its own thread only; while any thread captures, the records of the
+others go on to the handlers they would have reached.
 """
 
 from __future__ import annotations
 
 import contextlib
 import logging
+import threading
 from collections.abc import Iterable, Iterator
 
 __all__ = ["Record", "captured", "replay"]
@@ -22,40 +30,98 @@ __all__ = ["Record", "captured", "replay"]
 #: ``(logger name, level, message)``.
 Record = tuple[str, int, str]
 
+#: The logger whose records (and its children's) a capture collects.
+LOGGER = "wmm"
+
 #: The records :func:`replay` has logged in this process.
 _SHOWN: set[Record] = set()
 
+_lock = threading.Lock()
+_local = threading.local()
+#: [(handler, the logger's propagate before)] while any thread captures.
+_installed: list[tuple[logging.Handler, bool]] = []
+_active = 0
 
-class _Collect(logging.Handler):
-    def __init__(self, into: list[Record]) -> None:
-        super().__init__(logging.WARNING)
-        self.into = into
+
+def _pass_on(record: logging.LogRecord) -> None:
+    """What propagation from :data:`LOGGER` would have done with ``record``: its ancestors'
+    handlers, or Python's last resort where none has any."""
+    logger: logging.Logger | None = logging.getLogger(LOGGER).parent
+    found = 0
+    while logger is not None:
+        for handler in logger.handlers:
+            found += 1
+            if record.levelno >= handler.level:
+                handler.handle(record)
+        if not logger.propagate:
+            break
+        logger = logger.parent
+    last = logging.lastResort
+    if not found and last is not None and record.levelno >= last.level:
+        last.handle(record)
+
+
+class _Relay(logging.Handler):
+    """On :data:`LOGGER` while a capture is active: a capturing thread's ``WARNING`` and
+    above into its list, every other record on (:func:`_pass_on`)."""
 
     def emit(self, record: logging.LogRecord) -> None:
-        try:
-            self.into.append((record.name, record.levelno, record.getMessage()))
-        except Exception:  # a bad format string: logging's own reporting
-            self.handleError(record)
+        into = getattr(_local, "into", None)
+        if into is not None and record.levelno >= logging.WARNING:
+            try:
+                into.append((record.name, record.levelno, record.getMessage()))
+            except Exception:  # a bad format string: logging's own reporting
+                self.handleError(record)
+        else:
+            _pass_on(record)
+
+
+def _begin(into: list[Record]) -> list[Record] | None:
+    global _active
+    outer = getattr(_local, "into", None)
+    _local.into = into
+    with _lock:
+        if _active == 0:
+            logger = logging.getLogger(LOGGER)
+            handler = _Relay()
+            _installed.append((handler, logger.propagate))
+            logger.addHandler(handler)
+            logger.propagate = False
+        _active += 1
+    return outer
+
+
+def _end(outer: list[Record] | None) -> None:
+    global _active
+    _local.into = outer
+    with _lock:
+        _active -= 1
+        if _active == 0:
+            handler, propagate = _installed.pop()
+            logger = logging.getLogger(LOGGER)
+            logger.removeHandler(handler)
+            logger.propagate = propagate
 
 
 @contextlib.contextmanager
-def captured(name: str = "wmm") -> Iterator[list[Record]]:
-    """Collect what ``name``'s loggers log at ``WARNING`` or above, instead of showing it.
+def captured() -> Iterator[list[Record]]:
+    """Collect what wmm's loggers log at ``WARNING`` or above in this thread, instead of
+    showing it.
 
-    Yields the list the records are appended to. The logger does not propagate them
-    meanwhile (the worker's own handlers, or Python's last-resort print, do not see them).
+    Yields the list the records are appended to. Where the body raises, the records are
+    logged here after all (the caller gets no result to show them with) and the exception
+    goes on.
     """
-    logger = logging.getLogger(name)
     records: list[Record] = []
-    handler = _Collect(records)
-    propagate = logger.propagate
-    logger.addHandler(handler)
-    logger.propagate = False
+    outer = _begin(records)
     try:
         yield records
-    finally:
-        logger.removeHandler(handler)
-        logger.propagate = propagate
+    except BaseException:
+        _end(outer)
+        for name, level, message in records:
+            logging.getLogger(name).log(level, "%s", message)
+        raise
+    _end(outer)
 
 
 def replay(records: Iterable[Record] | None) -> int:

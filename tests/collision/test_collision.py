@@ -467,18 +467,19 @@ def _swept_path(robot, rng, waypoints, rows):
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_a_paths_clearances_are_the_traversals_with_fewer_pairs(paper_robot, seed, monkeypatch):
-    """Along a path (a run's samples), Scene.clearances computes only the pairs its motion
-    bound leaves in doubt (issue 13): the same numbers, bit for bit, as the traversal at each
-    row (Scene.clearance), the nearest pair changing along the way and contacts on it, with
-    a quarter of the brute-force pairs or fewer."""
+    """Along a path (a run's samples, ``path=True``), Scene.clearances computes only the pairs
+    its motion bound leaves in doubt (issue 13): the same numbers, bit for bit, as the
+    traversal at each row (Scene.clearance), the nearest pair changing along the way, with
+    contacts and two jumps on it, with a quarter of the brute-force pairs or fewer."""
     rng = np.random.default_rng(seed)
     geometry = RobotGeometry(paper_robot)
     scene = random_scene(rng, 30, half_width=4.0)
     Q = _swept_path(paper_robot, rng, 6, 400)
+    Q[[100, 250]] = [paper_robot.random_configuration(rng, platform_box=3.0) for _ in range(2)]
     calls = []
     real = fcl.distance
     monkeypatch.setattr(fcl, "distance", lambda *a: calls.append(1) or real(*a))
-    swept = scene.clearances(geometry, Q)
+    swept = scene.clearances(geometry, Q, path=True)
     pairs = len(calls)
     monkeypatch.setattr(fcl, "distance", real)
     np.testing.assert_array_equal(geometry.q, Q[-1])  # left at the last row
@@ -491,6 +492,41 @@ def test_a_paths_clearances_are_the_traversals_with_fewer_pairs(paper_robot, see
     assert len(nearest) >= 3, nearest  # the bound was tested where the nearest pair changes
     assert (swept <= 0.0).any() and (swept > 0.0).any()  # contacts and clear rows
     assert pairs < 0.25 * len(Q) * len(geometry.elements) * len(scene), pairs
+
+
+def test_rows_that_are_no_path_are_left_to_the_traversal(paper_robot, rng, monkeypatch):
+    """A population's rows are far apart: pair by pair, each would compute nearly every pair
+    (a review measured 100 -> 1,256 us a row), so ``clearances`` without ``path`` keeps the
+    traversal; and a path of two far rows computes at most one pair a row more than there
+    are elements before it takes the traversal too."""
+    import wmm.collision.scene as scene_module
+
+    geometry = RobotGeometry(paper_robot)
+    scene = random_scene(rng, 64, half_width=4.0)
+    Q = np.array([paper_robot.random_configuration(rng, platform_box=3.0) for _ in range(20)])
+    want = np.array([scene.clearance(geometry, q) for q in Q])
+    monkeypatch.setattr(scene_module.Scene, "_swept_clearances", None)  # not called
+    np.testing.assert_array_equal(scene.clearances(geometry, Q), want)
+    monkeypatch.undo()
+    calls, traversals = [], []
+    real, traverse = fcl.distance, scene_module.Scene._clearance
+
+    def counted(self, *a):  # the traversal's own narrow phase is not the swept rows'
+        traversals.append(1)
+        monkeypatch.setattr(fcl, "distance", real)
+        try:
+            return traverse(self, *a)
+        finally:
+            monkeypatch.setattr(fcl, "distance", lambda *a: calls.append(1) or real(*a))
+
+    monkeypatch.setattr(scene_module.Scene, "_clearance", counted)
+    monkeypatch.setattr(fcl, "distance", lambda *a: calls.append(1) or real(*a))
+    far = scene.clearances(geometry, Q, path=True)
+    monkeypatch.setattr(fcl, "distance", real)
+    np.testing.assert_array_equal(far, want)
+    pairs = len(geometry.elements) * len(scene)
+    assert len(calls) <= pairs + (len(Q) - 1) * len(geometry.elements), len(calls)
+    assert len(traversals) >= len(Q) // 2, len(traversals)  # the jumps took the traversal
 
 
 def test_empty_scene_and_far_obstacles(paper_robot, paper_geometry):

@@ -463,11 +463,20 @@ class Scene:
         return min((v[1] for v in best.values()), default=0.0)
 
     def clearances(
-        self, geometry: RobotGeometry, Q: np.ndarray, max_distance: float = math.inf
+        self,
+        geometry: RobotGeometry,
+        Q: np.ndarray,
+        max_distance: float = math.inf,
+        *,
+        path: bool = False,
     ) -> np.ndarray:
-        """(N,) :meth:`clearance` [m] at each row of ``Q`` (N, nq), e.g. a GA population, or a
-        run's samples: without a bound, the rows' motion spares the pairs it keeps far
-        (:meth:`_swept_clearances`, the same numbers).
+        """(N,) :meth:`clearance` [m] at each row of ``Q`` (N, nq), e.g. a GA population.
+
+        ``path=True``: the rows are the consecutive samples of a motion (a run's), and
+        without a bound the pairs their motion keeps far are not computed again
+        (:meth:`_swept_clearances`): the same numbers, a third of the cost of a run's. Rows
+        far apart (a population) are left to the traversal: there, each would compute
+        nearly every pair.
 
         Raises:
             ConfigurationError: ``Q`` is not (N, nq) or has non-finite entries.
@@ -483,15 +492,17 @@ class Scene:
         out = np.empty(len(Q))
         if len(Q) == 0:
             return out
-        if not (math.isfinite(max_distance) or not self.obstacles):
-            # the screen cannot answer an unbounded query among obstacles
+        if path and not math.isfinite(max_distance) and self.obstacles:
             return self._swept_clearances(geometry, Q, out)
         # The poses of a block of rows, one screen over all of them, FCL for the rows it
         # leaves; in blocks, so that a long run's samples need no more than a few MB.
         for start in range(0, len(Q), _BLOCK_ROWS):
             block = Q[start : start + _BLOCK_ROWS]
             R, t = geometry.element_poses_rows(block)  # checks each row
-            clear = self._clear_of(t, geometry.element_radii, max_distance)
+            if math.isfinite(max_distance) or not self.obstacles:
+                clear = self._clear_of(t, geometry.element_radii, max_distance)
+            else:  # the screen cannot answer an unbounded query among obstacles
+                clear = np.zeros(len(block), dtype=bool)
             self.screened += int(clear.sum())
             out[start : start + len(block)][clear] = max_distance
             for i in np.flatnonzero(~clear):
@@ -504,23 +515,27 @@ class Scene:
     def _swept_clearances(
         self, geometry: RobotGeometry, Q: np.ndarray, out: np.ndarray
     ) -> np.ndarray:
-        r"""The unbounded :meth:`clearances` of the rows of ``Q``, narrow phase per pair where
-        the rows' motion leaves a pair in doubt (issue 13: a run's samples, 38 -> 12 us a row).
+        r"""The unbounded :meth:`clearances` of the consecutive rows of a path ``Q``, the
+        narrow phase per pair where the motion leaves a pair in doubt (issue 13: a run's
+        samples, 37 -> 13 us a row).
 
         An element moved from pose :math:`(R, t)` to :math:`(R', t')` has moved each of its
         points by at most :math:`\delta = |t' - t| + \lVert R' - R \rVert_F\, r`, ``r`` its
-        :attr:`~RobotGeometry.element_radii` ball, so a pair's distance, ``d`` at the row where
-        it was last computed, is at least ``d - sum(delta)`` now (the obstacles are static).
-        Each row computes the pairs in the order of these bounds, and stops at the first whose
-        bound is :data:`_SWEPT_MARGIN` beyond the least distance computed at the row: none of
-        the pairs left can be nearer, also with GJK's errors (module docstring). The pairs,
-        the order (obstacle, element) and the request are those of FCL's traversal in
-        :meth:`clearance`: the same numbers (tests/collision/test_scene.py). A row with a
-        pair in contact (FCL's ``-1``) takes :meth:`clearance`'s own path and computes every
-        pair again at the next row."""
+        :attr:`~RobotGeometry.element_radii` ball about its frame's origin, so a pair's
+        (signed) distance, ``d`` at the row where it was last computed, is at least
+        ``d - sum(delta)`` now (the obstacles are static). The first row computes every pair;
+        each later row computes the pair of least bound, then the others whose bound is
+        within :data:`_SWEPT_MARGIN` of the least distance computed, in the bounds' order,
+        until the next bound is beyond it: none of the pairs left can be nearer, also with
+        GJK's errors (module docstring). The pairs, the order (obstacle, element) and the
+        request are those of FCL's traversal in :meth:`clearance`: the same numbers
+        (tests/collision/test_collision.py). A row with a pair in contact (FCL's ``-1``), or
+        one that would compute more pairs than there are elements (a jump), takes
+        :meth:`clearance`'s own path; the bounds stay valid through it."""
         elements = [e.object for e in geometry.elements]
         obstacles, request = self._objects, self._request_unsigned
         m = len(obstacles)
+        limit = len(elements)
         radii = np.asarray(geometry.element_radii, dtype=float)
         # at[e, o] - cumulative[e] at a row: the lower bound of pair (e, o)'s distance there
         # (-inf: not computed)
@@ -546,14 +561,22 @@ class Scene:
                     R, t, cumulative = R[1:], t[1:], cumulative[1:]
                 for i in range(len(block)):
                     now = cumulative[i]
-                    bound = (at - now[:, None]).ravel()
-                    best = math.inf
-                    fresh: set[int] = set()
                     Ri, ti = R[i], t[i]
                     row = (block[i], Ri, ti)
-                    contact = False
-                    for pair in np.argsort(bound, kind="stable").tolist():
+                    bound = (at - now[:, None]).ravel()
+                    first = int(bound.argmin())
+                    cap = math.inf if bound[first] == -math.inf else limit  # the first row
+                    fresh: set[int] = set()
+                    best = math.inf
+                    done = 0
+                    pairs = [first]
+                    traverse = False
+                    while pairs:
+                        pair = pairs.pop()
                         if bound[pair] - _SWEPT_MARGIN >= best:
+                            break
+                        if done >= cap:  # a jump: the traversal is cheaper
+                            traverse = True
                             break
                         e, o = divmod(pair, m)
                         obj = elements[e]
@@ -562,15 +585,22 @@ class Scene:
                             obj.setTranslation(ti[e])
                             fresh.add(e)
                         d = fcl.distance(obstacles[o], obj, request, fcl.DistanceResult())
-                        if d <= 0.0:
-                            contact = True
+                        done += 1
+                        if d <= 0.0:  # in contact: the depth needs the signed pass
+                            traverse = True
                             break
                         at[e, o] = d + now[e]
-                        best = min(best, d)
-                    if contact:
+                        if d < best:
+                            best = d
+                        if done == 1:  # the rest in doubt, nearest bound last (popped first)
+                            doubt = bound - _SWEPT_MARGIN < best
+                            doubt[first] = False
+                            if doubt.any():
+                                rest = np.flatnonzero(doubt)
+                                pairs = rest[np.argsort(-bound[rest], kind="stable")].tolist()
+                    if traverse:
                         geometry.place(*row)
                         best = self._clearance(geometry, math.inf)
-                        at[:] = -math.inf
                     out[start + i] = best
                 swept = cumulative[-1]
                 previous = (R[-1], t[-1])

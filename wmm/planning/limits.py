@@ -119,8 +119,9 @@ class LimitGuard:
         limited = ~robot.arm_continuous
         self._lo = np.where(limited, robot.arm_lower, -np.inf)
         self._hi = np.where(limited, robot.arm_upper, np.inf)
-        #: ``q.tobytes() -> (X, J^{-1})`` of the configurations of the call at hand.
-        self._known: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        #: ``(q.tobytes(), sigma_threshold) -> (X, J^{-1})`` of the call at hand's
+        #: configurations.
+        self._known: dict[tuple[bytes, float], tuple[np.ndarray, np.ndarray]] = {}
 
     def _terms(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(X(q), J^{-1}(q))``: the task position and the (5, 5) inverse task Jacobian,
@@ -129,7 +130,7 @@ class LimitGuard:
         kept for the call at hand, which asks for some configurations more than once (issue
         13: the same numbers; with the unchecked Jacobians of manipulability_gradient, 276 ->
         200 us a call over the 6,831 calls of a generated scene's run)."""
-        key = q.tobytes()
+        key = (q.tobytes(), self.sigma_threshold)
         known = self._known.get(key)
         if known is None:
             X, J = self.robot.task_position_and_jacobian(q)

@@ -294,7 +294,7 @@ def _clearances(sc: Scenario, b: Built, traj: Trajectory) -> tuple[np.ndarray, n
     """Clearance of every body (also those left out of the potential) at every sample, and
     the height above the ground of the bodies the arm moves up and down."""
     clearance = (
-        b.scene.clearances(b.all_geometry, traj.q)
+        b.scene.clearances(b.all_geometry, traj.q, path=True)
         if sc.obstacles
         else np.full(len(traj.t), math.inf)
     )

@@ -20,7 +20,8 @@ __all__ = ["Route", "RoutePoint"]
 
 def _clip(x, lo, hi):
     """``np.clip`` of one number without numpy's call (a route's queries make several an
-    update of the planner): ``min(max(x, lo), hi)``, the same result, NaN and ties included."""
+    update of the planner): ``min(max(x, lo), hi)``, the same result for numbers, infinities
+    and ties (a review compared them; a NaN bound, which no caller passes, aside)."""
     return min(max(x, lo), hi)
 
 
