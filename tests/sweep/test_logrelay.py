@@ -45,14 +45,14 @@ def test_captures_in_threads_keep_their_own_records(caplog):
     import threading
 
     log = logging.getLogger("wmm.threads")
-    inside, release = threading.Barrier(3), threading.Event()
+    inside, release = threading.Barrier(3, timeout=60.0), threading.Event()  # no hang
     got: dict[str, list] = {}
 
     def task(name: str) -> None:
         with relay.captured() as records:
             inside.wait()  # both captures active at once
             log.warning("from %s", name)
-            release.wait()
+            release.wait(60.0)
         got[name] = records
 
     threads = [threading.Thread(target=task, args=(n,)) for n in ("A", "B")]
@@ -63,7 +63,7 @@ def test_captures_in_threads_keep_their_own_records(caplog):
         log.warning("not captured")  # this thread captures nothing: shown
         release.set()
         for t in threads:
-            t.join()
+            t.join(60.0)
     assert got == {n: [("wmm.threads", logging.WARNING, f"from {n}")] for n in ("A", "B")}
     assert [r.getMessage() for r in caplog.records] == ["not captured"]
     wmm_logger = logging.getLogger("wmm")
