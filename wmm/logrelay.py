@@ -38,8 +38,8 @@ _SHOWN: set[Record] = set()
 
 _lock = threading.Lock()
 _local = threading.local()
-#: [(handler, the logger's propagate before)] while any thread captures.
-_installed: list[tuple[logging.Handler, bool]] = []
+#: ``(handler, the logger's propagate before)`` while any thread captures, else None.
+_installed: tuple[logging.Handler, bool] | None = None
 _active = 0
 
 
@@ -77,14 +77,14 @@ class _Relay(logging.Handler):
 
 
 def _begin(into: list[Record]) -> list[Record] | None:
-    global _active
+    global _active, _installed
     outer = getattr(_local, "into", None)
     _local.into = into
     with _lock:
         if _active == 0:
             logger = logging.getLogger(LOGGER)
             handler = _Relay()
-            _installed.append((handler, logger.propagate))
+            _installed = (handler, logger.propagate)
             logger.addHandler(handler)
             logger.propagate = False
         _active += 1
@@ -92,12 +92,12 @@ def _begin(into: list[Record]) -> list[Record] | None:
 
 
 def _end(outer: list[Record] | None) -> None:
-    global _active
+    global _active, _installed
     _local.into = outer
     with _lock:
         _active -= 1
-        if _active == 0:
-            handler, propagate = _installed.pop()
+        if _active == 0 and _installed is not None:
+            (handler, propagate), _installed = _installed, None
             logger = logging.getLogger(LOGGER)
             logger.removeHandler(handler)
             logger.propagate = propagate

@@ -514,24 +514,25 @@ class Robot:
     def task_position(self, q: np.ndarray) -> np.ndarray:
         """(5,) task vector ``X = [x_e, y_e, z_e, x_c, y_c]`` [m]."""
         self.forward_kinematics(q)
+        return self._placed_task_position()
+
+    def _placed_task_position(self) -> np.ndarray:
+        """(5,) ``X`` from the frame placements in ``self.data``."""
+        oMf = self.data.oMf
         return np.concatenate(
-            [
-                self.data.oMf[self.ee_frame_id].translation,
-                self.data.oMf[self.platform_frame_id].translation[:2],
-            ]
+            [oMf[self.ee_frame_id].translation, oMf[self.platform_frame_id].translation[:2]]
         )
 
     def task_position_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(X, J)``: :meth:`task_position` and :meth:`task_jacobian` at ``q`` from one
         kinematics pass (the same numbers, to the last bit: the Jacobians' pass places the
-        frames as ``framesForwardKinematics`` does; tests/model/test_model.py)."""
-        qf = self.full_configuration(q)
-        J_ee, J_pc = self._frame_jacobians(qf)
-        oMf = self.data.oMf
-        X = np.concatenate(
-            [oMf[self.ee_frame_id].translation, oMf[self.platform_frame_id].translation[:2]]
-        )
-        return X, np.vstack([J_ee, J_pc]) @ self._H_local
+        frames as ``framesForwardKinematics`` does; tests/model/test_kinematics.py)."""
+        J_ee, J_pc = self._frame_jacobians(self.full_configuration(q))
+        return self._placed_task_position(), self._task_rows(J_ee, J_pc)
+
+    def _task_rows(self, J_ee: np.ndarray, J_pc: np.ndarray) -> np.ndarray:
+        """(5, nv) ``J``: the frames' rows stacked, times ``H_l``."""
+        return np.vstack([J_ee, J_pc]) @ self._H_local
 
     def _frame_jacobians(self, qf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         model, data = self.model, self.data
@@ -548,9 +549,8 @@ class Robot:
         Rows: end-effector linear velocity (3) and platform-point velocity (2),
         from Pinocchio's frame Jacobians in world-aligned axes times ``H_l``.
         """
-        qf = self.full_configuration(q)
-        J_ee, J_pc = self._frame_jacobians(qf)
-        return np.vstack([J_ee, J_pc]) @ self._H_local
+        J_ee, J_pc = self._frame_jacobians(self.full_configuration(q))
+        return self._task_rows(J_ee, J_pc)
 
     def task_jacobian_and_drift(
         self, q: np.ndarray, v: np.ndarray
@@ -570,7 +570,7 @@ class Robot:
         a_ee = pin.getFrameClassicalAcceleration(model, data, self.ee_frame_id, lwa).linear
         a_pc = pin.getFrameClassicalAcceleration(model, data, self.platform_frame_id, lwa).linear
         drift = np.concatenate([a_ee, a_pc[:2]])
-        return np.vstack([J_ee, J_pc]) @ self._H_local, drift
+        return self._task_rows(J_ee, J_pc), drift
 
     def arm_position_jacobian(self, q: np.ndarray) -> np.ndarray:
         """(3, n_arm) Jacobian of the end-effector position w.r.t. the arm joints alone.
