@@ -462,6 +462,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from .atomic import check_output_file
         from .progress import ProgressBar
         from .results import check_output_dir, save_outcome
+        from .results.plot_workers import PlotWorkers, worker_count
         from .scenario import build, check_duration, load_scenario, run_scenario
 
     _latch.check()  # a Ctrl-C during the imports above may have been swallowed by them
@@ -480,51 +481,59 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 f"--html {args.html} is inside --out {out_dir}, which the run replaces; "
                 "set outputs: {html: true} in the scenario to write view.html with the results"
             )
-    built = build(sc)  # once: the live view, the checks and the run share it
-    viewer = None
-    callback = None
-    if args.view:
-        from .viz import live_viewer_for_scenario
+    # The plots' processes start now and import matplotlib while the run goes on (on
+    # another core; none on one core); ended on the way out, whichever way that is.
+    with PlotWorkers(worker_count() if sc.outputs.plots else 0) as plot_workers:
+        built = build(sc)  # once: the live view, the checks and the run share it
+        viewer = None
+        callback = None
+        if args.view:
+            from .viz import live_viewer_for_scenario
 
-        viewer = live_viewer_for_scenario(
-            sc,
-            built,
-            wait=False if args.wait is None else args.wait,
-            open_browser=args.open_browser,
-        )
-        print(f"live view: {viewer.url}", file=sys.stderr)
-        callback = viewer.callback
-    bar = ProgressBar(f"{sc.name} ", enabled=not args.quiet)
+            viewer = live_viewer_for_scenario(
+                sc,
+                built,
+                wait=False if args.wait is None else args.wait,
+                open_browser=args.open_browser,
+            )
+            print(f"live view: {viewer.url}", file=sys.stderr)
+            callback = viewer.callback
+        bar = ProgressBar(f"{sc.name} ", enabled=not args.quiet)
 
-    def progress(t: float, duration: float) -> None:
+        def progress(t: float, duration: float) -> None:
+            _latch.check()
+            bar(t, duration)
+
+        try:
+            outcome = run_scenario(
+                sc, progress=progress, callback=callback, duration=args.duration, built=built
+            )
+        finally:
+            bar.close()
+            if viewer is not None:
+                viewer.close()
         _latch.check()
-        bar(t, duration)
+        _collect_no_more()
+        html_writer = None
+        if args.html or sc.outputs.html:
+            from .viz import html_writer_for_outcome
 
-    try:
-        outcome = run_scenario(
-            sc, progress=progress, callback=callback, duration=args.duration, built=built
+            html_writer = html_writer_for_outcome(outcome)
+        save_outcome(
+            outcome,
+            out_dir,
+            html_writer=html_writer if sc.outputs.html else None,
+            plot_workers=plot_workers if plot_workers.count else None,
         )
-    finally:
-        bar.close()
-        if viewer is not None:
-            viewer.close()
-    _latch.check()
-    _collect_no_more()
-    html_writer = None
-    if args.html or sc.outputs.html:
-        from .viz import html_writer_for_outcome
-
-        html_writer = html_writer_for_outcome(outcome)
-    save_outcome(outcome, out_dir, html_writer=html_writer if sc.outputs.html else None)
-    if html is not None:
-        html_writer(html)
-        print(f"animation: {html}", file=sys.stderr)
-    s = outcome.summary
-    print(s.verdict(str(out_dir)))
-    _say_why_python(args.quiet)
-    if s.diverged:
-        return EXIT_SIM
-    return EXIT_OK if s.success else EXIT_FAILED
+        if html is not None:
+            html_writer(html)
+            print(f"animation: {html}", file=sys.stderr)
+        s = outcome.summary
+        print(s.verdict(str(out_dir)))
+        _say_why_python(args.quiet)
+        if s.diverged:
+            return EXIT_SIM
+        return EXIT_OK if s.success else EXIT_FAILED
 
 
 def _say_why_python(quiet: bool) -> None:

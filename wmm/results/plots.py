@@ -14,12 +14,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
-__all__ = ["PLOT_FILES", "PlotData", "write_plots"]
+__all__ = ["PLOT_FILES", "PlotData", "agg_pyplot", "write_plots"]
 
 #: ``Figure.subplots_adjust`` margins [fraction of the figure] of the time plots (7 x 4 in),
 #: Fig. 7 (7 x 6 in, equal axes) and Fig. 5 (3-D). Not ``tight_layout``: that draws every
@@ -87,7 +89,7 @@ class PlotData:
         )
         self.ground_rho_0 = float(ground_rho_0)
         self.arm_names = list(arm_names)
-        self.obstacles = list(obstacles)
+        self.obstacles = [_shape(ob) for ob in obstacles]
         self.goal = np.asarray(goal, float)
         self.phi_d = None if phi_d is None else np.asarray(phi_d, float)
         self.ga_events = list(ga_events)
@@ -100,11 +102,30 @@ class PlotData:
         )
 
 
+def _shape(ob) -> SimpleNamespace:
+    """What the plots read of an obstacle: its kind (the class's name) and its dataclass
+    fields, a mesh's hull as its vertices only. Plain values, so plot data pickles into a
+    process that has not imported :mod:`wmm.collision` (:mod:`wmm.results.plot_workers`)."""
+    if isinstance(ob, SimpleNamespace) and hasattr(ob, "kind"):
+        return ob
+    attrs = {}
+    if dataclasses.is_dataclass(ob):
+        attrs = {f.name: getattr(ob, f.name) for f in dataclasses.fields(ob) if f.name != "hull"}
+    if hasattr(ob, "hull"):
+        attrs["hull"] = SimpleNamespace(vertices=np.asarray(ob.hull.vertices, dtype=float))
+    return SimpleNamespace(kind=type(ob).__name__, **attrs)
+
+
+def _kind(ob) -> str:
+    """An obstacle's kind: a :func:`_shape`'s, or the obstacle's class name."""
+    return ob.kind if isinstance(ob, SimpleNamespace) else type(ob).__name__
+
+
 def _footprint(ob):
     """The obstacle's footprint in the plane as a matplotlib patch (``None`` if it has none)."""
     import matplotlib.patches as mp
 
-    name = type(ob).__name__
+    name = _kind(ob)
     if name == "Cylinder":
         return mp.Circle((ob.x, ob.y), ob.radius)
     if name == "Sphere":
@@ -141,7 +162,7 @@ def _footprints(ax, obstacles, rho_0: float) -> None:
     rings = [
         mp.Circle((ob.x, ob.y), ob.radius + rho_0)
         for ob in obstacles
-        if rho_0 > 0 and type(ob).__name__ == "Cylinder"
+        if rho_0 > 0 and _kind(ob) == "Cylinder"
     ]
     if rings:
         ax.add_collection(
@@ -163,7 +184,7 @@ def _legend_loc(obstacles) -> str:
 def _faces_3d(ob, n: int = 12) -> list[np.ndarray]:
     """Coarse faces of an obstacle for one ``Poly3DCollection``: a cylinder's ``n`` side
     quads, a sphere's latitude-longitude quads, a box's six faces (meshes: none)."""
-    name = type(ob).__name__
+    name = _kind(ob)
     th = np.linspace(0.0, 2.0 * np.pi, n + 1)
     if name == "Cylinder":
         x, y = ob.x + ob.radius * np.cos(th), ob.y + ob.radius * np.sin(th)
@@ -225,7 +246,7 @@ def _obstacles_3d(ax, obstacles) -> None:
 
 
 def _obstacle_3d(ax, ob, color="0.6"):
-    name = type(ob).__name__
+    name = _kind(ob)
     if name == "Cylinder":
         th = np.linspace(0, 2 * np.pi, 40)
         z = np.array([ob.z_min, ob.z_min + ob.height])
@@ -290,16 +311,22 @@ def _left_margin(fig, ax, least: float) -> float:
     return max(least, inches / fig.get_figwidth())
 
 
-def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
-    """Write :data:`PLOT_FILES` into ``out_dir``; return their paths."""
-    import matplotlib
+def write_plots(out_dir: Path, d: PlotData, names: Sequence[str] = PLOT_FILES) -> list[Path]:
+    """Write the files ``names`` (of :data:`PLOT_FILES`, all by default) into ``out_dir``;
+    return their paths, in the order of ``names``. Each figure is drawn on its own, so a
+    part of them can be drawn in another process (:mod:`wmm.results.plot_workers`) with the
+    same pixels.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    Raises:
+        ValueError: a name not in :data:`PLOT_FILES`.
+    """
+    unknown = [n for n in names if n not in _FIGURES]
+    if unknown:
+        raise ValueError(f"no such plot: {', '.join(unknown)} (known: {', '.join(PLOT_FILES)})")
+    plt = agg_pyplot()
     paths = []
-
-    def save(fig, name, layout="time"):
+    for name in names:
+        fig, layout = _FIGURES[name](plt, d)
         p = Path(out_dir) / name
         margins = dict(_MARGINS[layout])
         if layout != "3d":
@@ -310,38 +337,58 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
         fig.savefig(p, dpi=110, pil_kwargs={"compress_level": 1})
         plt.close(fig)
         paths.append(p)
+    return paths
 
-    t = d.t
-    suffix = f" ({d.title})" if d.title else ""
-    # Fig. 3: joint angles.
+
+def agg_pyplot():
+    """matplotlib's pyplot on the Agg backend (files only, no display needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _suffix(d: PlotData) -> str:
+    return f" ({d.title})" if d.title else ""
+
+
+def _fig3_joint_angles(plt, d: PlotData):
     fig, ax = plt.subplots(figsize=(7, 4))
     for i, name in enumerate(d.arm_names):
-        ax.plot(t, np.degrees(d.q[:, 3 + i]), label=name)
+        ax.plot(d.t, np.degrees(d.q[:, 3 + i]), label=name)
     ax.set(
-        xlabel="time [s]", ylabel="arm joint angle [deg]", title="Joint angles (Fig. 3)" + suffix
+        xlabel="time [s]",
+        ylabel="arm joint angle [deg]",
+        title="Joint angles (Fig. 3)" + _suffix(d),
     )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, ncol=2)
-    save(fig, PLOT_FILES[0])
-    # Fig. 4: base displacement.
+    return fig, "time"
+
+
+def _fig4_base_displacement(plt, d: PlotData):
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(t, d.q[:, 0], label="x_c")
-    ax.plot(t, d.q[:, 1], label="y_c")
+    ax.plot(d.t, d.q[:, 0], label="x_c")
+    ax.plot(d.t, d.q[:, 1], label="y_c")
     ax.set(
         xlabel="time [s]",
         ylabel="platform position [m]",
-        title="Mobile base displacement (Fig. 4)" + suffix,
+        title="Mobile base displacement (Fig. 4)" + _suffix(d),
     )
     ax.grid(alpha=0.3)
     ax.legend()
-    save(fig, PLOT_FILES[1])
-    # Fig. 5: 3-D path.
+    return fig, "time"
+
+
+def _fig5_path_3d(plt, d: PlotData):
     fig = plt.figure(figsize=(7, 6))
     ax = fig.add_subplot(projection="3d")
     _obstacles_3d(ax, d.obstacles)
     ax.plot(*d.X_d[:, :3].T, "--", color="tab:blue", label="desired end-effector")
     ax.plot(*d.X[:, :3].T, color="tab:red", label="end-effector")
-    ax.plot(d.X[:, 3], d.X[:, 4], np.zeros(len(t)), color="tab:green", label="platform")
+    ax.plot(d.X[:, 3], d.X[:, 4], np.zeros(len(d.t)), color="tab:green", label="platform")
     ax.scatter(*d.goal[:3], color="k", marker="*", s=80, label="target")
     ax.set(
         xlabel="X [m]",
@@ -358,21 +405,25 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
     span = float(np.diff(ax.get_xlim())[0])
     ax.set_box_aspect((1.0, 1.0, min(1.0, max(0.25, 3.0 * zmax / span))))
     ax.legend(fontsize=8, loc=_legend_loc(d.obstacles))
-    save(fig, PLOT_FILES[2], "3d")
-    # Fig. 6: end-effector errors.
+    return fig, "3d"
+
+
+def _fig6_ee_errors(plt, d: PlotData):
     fig, ax = plt.subplots(figsize=(7, 4))
     e = d.X_d - d.X
     for i, n in enumerate(("x", "y", "z")):
-        ax.plot(t, e[:, i], label=f"error of {n} [m]")
+        ax.plot(d.t, e[:, i], label=f"error of {n} [m]")
     ax.set(
         xlabel="time [s]",
         ylabel="error [m]",
-        title="End-effector position errors (Fig. 6)" + suffix,
+        title="End-effector position errors (Fig. 6)" + _suffix(d),
     )
     ax.grid(alpha=0.3)
     ax.legend()
-    save(fig, PLOT_FILES[3])
-    # Fig. 7: platform path.
+    return fig, "time"
+
+
+def _fig7_platform_path(plt, d: PlotData):
     fig, ax = plt.subplots(figsize=(7, 6))
     _footprints(ax, d.obstacles, d.rho_0)
     ax.plot(d.X_d[:, 3], d.X_d[:, 4], "--", color="tab:blue", label="desired platform")
@@ -385,26 +436,33 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
         )
     ax.scatter(*d.goal[:2], color="k", marker="*", s=80, label="end-effector target", zorder=5)
     ax.scatter(*d.goal[3:], color="tab:green", marker="o", s=30, label="platform target", zorder=5)
-    ax.set(xlabel="X [m]", ylabel="Y [m]", title="Platform path and obstacles (Fig. 7)" + suffix)
+    ax.set(
+        xlabel="X [m]", ylabel="Y [m]", title="Platform path and obstacles (Fig. 7)" + _suffix(d)
+    )
     ax.set_aspect("equal")
     ax.autoscale()
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc=_legend_loc(d.obstacles))
-    save(fig, PLOT_FILES[4], "plane")
-    # Fig. 8: platform errors.
+    return fig, "plane"
+
+
+def _fig8_platform_errors(plt, d: PlotData):
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(t, e[:, 3], label="error of x [m]")
-    ax.plot(t, e[:, 4], label="error of y [m]")
+    e = d.X_d - d.X
+    ax.plot(d.t, e[:, 3], label="error of x [m]")
+    ax.plot(d.t, e[:, 4], label="error of y [m]")
     if d.phi_d is not None:
         dphi = np.angle(np.exp(1j * (d.phi_d - d.q[:, 2])))
-        ax.plot(t, dphi, label="error of phi [rad]")
-    ax.set(xlabel="time [s]", ylabel="error", title="Platform errors (Fig. 8)" + suffix)
+        ax.plot(d.t, dphi, label="error of phi [rad]")
+    ax.set(xlabel="time [s]", ylabel="error", title="Platform errors (Fig. 8)" + _suffix(d))
     ax.grid(alpha=0.3)
     ax.legend()
-    save(fig, PLOT_FILES[5])
-    # Manipulability.
+    return fig, "time"
+
+
+def _manipulability(plt, d: PlotData):
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(t, d.w, color="tab:blue", label="arm manipulability")
+    ax.plot(d.t, d.w, color="tab:blue", label="arm manipulability")
     for (name, value), ls in zip(d.thresholds.items(), ("--", ":", "-."), strict=False):
         ax.axhline(value, ls=ls, color="0.4", label=f"{name} = {value:g}")
     for te, _, _ in d.ga_events:
@@ -412,19 +470,22 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
     ax.set(
         xlabel="time [s]",
         ylabel="sqrt(det(J_arm J_arm^T))",
-        title="Arm manipulability (GA runs: purple lines)" + suffix,
+        title="Arm manipulability (GA runs: purple lines)" + _suffix(d),
     )
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    save(fig, PLOT_FILES[6])
-    # Clearance.
+    return fig, "time"
+
+
+def _clearance(plt, d: PlotData):
+    t = d.t
     fig, ax = plt.subplots(figsize=(7, 4))
     c = np.where(np.isfinite(d.clearance), d.clearance, np.nan)
     g = np.where(np.isfinite(d.ground_clearance), d.ground_clearance, np.nan)
     finite = c[np.isfinite(c)]
     finite_g = g[np.isfinite(g)]
-    ax.set(xlabel="time [s]", ylabel="clearance [m]", title="Clearance" + suffix)
+    ax.set(xlabel="time [s]", ylabel="clearance [m]", title="Clearance" + _suffix(d))
     if finite.size:
         ax.plot(t, c, label="smallest robot-obstacle distance")
         ax.axhline(d.rho_0, ls="--", color="0.4", label=f"rho_0 = {d.rho_0:g} m")
@@ -458,8 +519,26 @@ def write_plots(out_dir: Path, d: PlotData) -> list[Path]:
         if len(t):
             ax.set_xlim(t[0], max(t[-1], t[0] + 1e-3))
     ax.grid(alpha=0.3)
-    save(fig, PLOT_FILES[7])
-    return paths
+    return fig, "time"
+
+
+#: file name -> ``draw(pyplot, data) -> (figure, layout)``, in the order of :data:`PLOT_FILES`.
+_FIGURES = dict(
+    zip(
+        PLOT_FILES,
+        (
+            _fig3_joint_angles,
+            _fig4_base_displacement,
+            _fig5_path_3d,
+            _fig6_ee_errors,
+            _fig7_platform_path,
+            _fig8_platform_errors,
+            _manipulability,
+            _clearance,
+        ),
+        strict=True,
+    )
+)
 
 
 def _equal_xy(ax, pts, obstacles):
