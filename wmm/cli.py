@@ -483,7 +483,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
             )
     # The plots' processes start now and import matplotlib while the run goes on (on
     # another core; none on one core); ended on the way out, whichever way that is.
-    with PlotWorkers(worker_count() if sc.outputs.plots else 0) as plot_workers:
+    workers = worker_count()  # WMM_PLOT_WORKERS checked, whether or not the run plots
+    with PlotWorkers(workers if sc.outputs.plots else 0) as plot_workers:
         built = build(sc)  # once: the live view, the checks and the run share it
         viewer = None
         callback = None

@@ -98,6 +98,26 @@ def test_scenes_generate_writes_valid_deterministic_files(tmp_path, capsys):
     assert "--count must be between 1 and 10000" in capsys.readouterr().err
 
 
+def test_stale_bytecode_is_found(tmp_path):
+    """The end-to-end row says when each start compiles modules: a module never compiled, and
+    one edited after it was (another size), are stale; a compiled one is not."""
+    import os
+    import py_compile
+
+    from wmm.bench.end_to_end import stale_bytecode
+
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    for name in ("fresh", "edited", "never"):
+        (pkg / f"{name}.py").write_text("x = 1\n")
+    for name in ("fresh", "edited"):
+        py_compile.compile(str(pkg / f"{name}.py"), doraise=True)
+    (pkg / "edited.py").write_text("x = 12\n")
+    st = (pkg / "fresh.py").stat()
+    os.utime(pkg / "edited.py", ns=(st.st_atime_ns, st.st_mtime_ns))  # the same mtime
+    assert stale_bytecode(pkg) == ["pkg/edited.py", "pkg/never.py"]
+
+
 @pytest.mark.skipif(not hasattr(__import__("os"), "sched_getaffinity"), reason="Linux only")
 def test_the_end_to_end_section_binds_itself_to_one_core_and_back():
     import os

@@ -6,6 +6,7 @@ count's environment variable checked."""
 from __future__ import annotations
 
 import os
+import pickle
 import signal
 import time
 import uuid
@@ -96,20 +97,72 @@ def test_plot_data_obstacles_are_plain(every_kind):
     assert (every_kind.obstacles[0].x, every_kind.obstacles[0].radius) == (1.0, 0.5)
 
 
-@pytest.mark.parametrize(
-    "program",
-    [
-        "import sys; sys.exit(3)",  # dies at once
-        "import sys; sys.stdin.buffer.read(); sys.stdout.buffer.write(b'garbage')",  # bad reply
-        "import pickle, sys; sys.stdin.buffer.read(); pickle.dump(('ok', []), sys.stdout.buffer)",
-    ],
-    ids=["dies", "garbage", "too-few-paths"],
-)
-def test_a_failed_worker_s_share_is_drawn_here(tmp_path, monkeypatch, every_kind, alone, program):
-    monkeypatch.setattr(pw, "_WORKER", program)
-    _, paths = _draw(2, tmp_path, every_kind)
+def test_an_obstacle_of_another_class_keeps_its_attributes(tmp_path):
+    """A caller's own obstacle class (not a dataclass) is drawn as before the plain values:
+    by its class name and attributes."""
+
+    class Cylinder:  # a caller's class, of the same name as wmm's
+        def __init__(self):
+            self.x, self.y, self.radius, self.height, self.z_min = 1.0, 1.5, 0.5, 1.2, 0.0
+
+    d = _data([Cylinder()])
+    assert vars(d.obstacles[0]) == {
+        "kind": "Cylinder", "x": 1.0, "y": 1.5, "radius": 0.5, "height": 1.2, "z_min": 0.0
+    }  # fmt: skip
+    assert len(write_plots(tmp_path, d)) == len(PLOT_FILES)
+
+
+#: Workers that fail, each its own way (``sys.argv[1]``: the reply pipe's descriptor).
+_REPLY = "import os, pickle, sys; f = os.fdopen(int(sys.argv[1]), 'wb'); "
+FAILING = {
+    "dies": "import sys; sys.exit(3)",
+    "garbage": _REPLY + "sys.stdin.buffer.read(); f.write(b'garbage')",
+    "truncated": _REPLY + "sys.stdin.buffer.read(); f.write(pickle.dumps(('ok', ['a']))[:-3])",
+    "too-few-paths": _REPLY + "sys.stdin.buffer.read(); pickle.dump(('ok', []), f)",
+    "not-a-tuple": _REPLY + "sys.stdin.buffer.read(); pickle.dump(42, f)",
+    "stalls-after-the-job": "import sys, time; sys.stdin.buffer.read(); time.sleep(3600)",
+    "takes-no-job": "import time; time.sleep(3600)",
+}
+
+
+@pytest.mark.parametrize("how", FAILING)
+def test_a_failed_worker_s_share_is_drawn_here(tmp_path, monkeypatch, every_kind, alone, how):
+    """Whatever way a worker fails (the two that stall, after REPLY_TIMEOUT, here 2 s), its
+    figures are drawn here, the same bytes, and it has been ended."""
+    monkeypatch.setattr(pw, "_program", lambda: FAILING[how])
+    monkeypatch.setattr(pw, "REPLY_TIMEOUT", 2.0)
+    big = _data(every_kind.obstacles, n=20_000)  # a job larger than a pipe's buffer
+    assert len(pickle.dumps(big)) > 1_000_000
+    with pw.PlotWorkers(2) as workers:
+        procs = [w.proc for w in workers._workers]
+        workers.submit(tmp_path, big if "job" in how else every_kind)
+        paths = workers.collect()
     assert [p.name for p in paths] == list(PLOT_FILES)
-    for p in paths:
+    assert all(p.returncode is not None for p in procs)
+    if "job" not in how:
+        for p in paths:
+            assert p.read_bytes() == alone[p.name], p.name
+
+
+def test_a_worker_imports_what_the_caller_would(tmp_path, monkeypatch, every_kind, alone):
+    """Started in a folder with a module that shadows the standard library's, and with a
+    sitecustomize that prints at start-up: the worker imports from the caller's sys.path,
+    what it prints goes to stderr, not into its reply."""
+    (tmp_path / "random.py").write_text(f"open({str(tmp_path / 'shadowed')!r}, 'w').close()\n")
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "sitecustomize.py").write_text("print('Loaded site customisations')\n")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("PYTHONPATH", str(site))
+    out = tmp_path / "out"
+    out.mkdir()
+    with pw.PlotWorkers(1) as workers:
+        workers.submit(out, every_kind)
+        assert workers._shares[0][0] is not None  # sent to the worker
+        reply = pw._reply(workers._shares[0][0], len(PLOT_FILES), workers._deadline)
+    assert reply is not None and [p.name for p in reply] == list(PLOT_FILES)
+    assert not (tmp_path / "shadowed").exists()
+    for p in reply:
         assert p.read_bytes() == alone[p.name], p.name
 
 
@@ -129,7 +182,7 @@ def test_an_error_in_a_figure_is_raised_here(tmp_path, every_kind):
 
 def test_close_before_submit_ends_the_workers():
     workers = pw.PlotWorkers(2).start()
-    procs = list(workers._procs)
+    procs = [w.proc for w in workers._workers]
     assert len(procs) == 2
     workers.close()
     assert all(p.poll() is not None for p in procs)

@@ -38,7 +38,7 @@ from ..model import Robot, compiled
 from .control import bare_step, tracking_start
 from .timing import BenchResult, time_call
 
-__all__ = ["PAPER_SCENARIO", "bench_end_to_end", "on_one_core"]
+__all__ = ["PAPER_SCENARIO", "bench_end_to_end", "on_one_core", "stale_bytecode"]
 
 #: The paper's scenario in a source checkout.
 PAPER_SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "imece2014.yaml"
@@ -97,6 +97,37 @@ def _python_stages(on: bool):
             os.environ[compiled.ENV] = before
 
 
+def stale_bytecode(root: Path | None = None) -> list[str]:
+    """wmm's modules (or those under ``root``) whose cached bytecode (``__pycache__``) is missing or older than the
+    source: each ``wmm run`` compiles them again when Python may not write the cache
+    (``PYTHONDONTWRITEBYTECODE``, a read-only install), 0.07 s for 14 modules on the
+    development machine. A fresh ``pip install`` compiles every module."""
+    import importlib.util
+
+    root = Path(__file__).resolve().parents[1] if root is None else Path(root)
+    stale = []
+    for src in sorted(root.rglob("*.py")):
+        try:
+            with open(importlib.util.cache_from_source(str(src)), "rb") as f:
+                header = f.read(16)
+            st = src.stat()
+        except (OSError, ValueError, NotImplementedError):
+            stale.append(str(src.relative_to(root.parent)))
+            continue
+        # PEP 552: magic, flags, then (flags == 0) the source's mtime and size, 4 bytes each
+        flags = int.from_bytes(header[4:8], "little")
+        ok = header[:4] == importlib.util.MAGIC_NUMBER and (
+            flags != 0
+            or (
+                int.from_bytes(header[8:12], "little") == int(st.st_mtime) & 0xFFFFFFFF
+                and int.from_bytes(header[12:16], "little") == st.st_size & 0xFFFFFFFF
+            )
+        )
+        if not ok:
+            stale.append(str(src.relative_to(root.parent)))
+    return stale
+
+
 def _time_cli(out: str, env: dict[str, str] | None = None):
     """``wmm run`` of the paper's scenario in a fresh process: (wall [s], CPU [s] of the
     process and its children, the finished process)."""
@@ -111,6 +142,19 @@ def _time_cli(out: str, env: dict[str, str] | None = None):
     wall = time.perf_counter() - t0
     c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime), proc
+
+
+def _bytecode_note() -> str:
+    """A word in the row when the run compiled wmm's modules (stale bytecode, not rewritten)."""
+    if not sys.flags.dont_write_bytecode:
+        return ""
+    stale = stale_bytecode()
+    if not stale:
+        return ""
+    return (
+        f"{len(stale)} wmm modules compiled at every start (stale bytecode; "
+        "PYTHONDONTWRITEBYTECODE is set: python -m compileall on wmm's folder mends it); "
+    )
 
 
 def _plot_worker_rows(robot: Robot, quick: bool) -> list[BenchResult]:
@@ -266,6 +310,7 @@ def _bench(robot: Robot, quick: bool, core: int | None) -> list[BenchResult]:
             f"bare floor = {sim_s:.2f} s x 1000 x {step * 1e6:.1f} us (the bare 1 kHz step, "
             "timed before and after the runs: the least); "
             f"fresh process: imports, GA, run, checks, files, plots; CPU {cli_cpu:.1f} s; "
+            + _bytecode_note()
             + (
                 "not bound to one core (no CPU affinity here)"
                 if core is None

@@ -10,11 +10,15 @@ the caller writes its other files meanwhile, and :meth:`PlotWorkers.collect` wai
 the figures. Each figure is drawn by :func:`~wmm.results.plots.write_plots` as in one
 process: the same files, byte for byte (tests/results/test_plot_workers.py).
 
-Whatever goes wrong in a worker (it could not start, import or draw; it died), its share
-is drawn in the calling process instead, where an error in a figure is raised as it would
-have been without workers. A worker is in its own process group, so the terminal's Ctrl-C
-reaches only the caller, which ends the workers (:meth:`PlotWorkers.close`); a worker whose
-caller has gone reads the end of its input and exits.
+Whatever goes wrong in a worker (it could not start, import or draw; it died; it took no
+job or gave no reply within :data:`REPLY_TIMEOUT`), its share is drawn in the calling
+process instead, where an error in a figure is raised as it would have been without
+workers. A worker imports from the caller's ``sys.path`` (not from the folder it was
+started in), prints to the caller's stderr (never to its stdout), and replies on a pipe of
+its own. It is in its own process group, so the terminal's Ctrl-C reaches only the caller,
+which ends the workers (:meth:`PlotWorkers.close`); a worker whose caller has gone reads
+the end of its input and exits, or, while drawing, stops before its next figure. POSIX
+only (pipes passed to a child, ``select`` on them): elsewhere no worker starts.
 
 How many: :func:`worker_count`, from ``WMM_PLOT_WORKERS`` (unset: one when this process
 may use two cores or more, else none: on one core a worker only adds its start to the
@@ -27,15 +31,17 @@ import contextlib
 import logging
 import os
 import pickle
+import select
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 from ..errors import WmmError
 from .plots import PLOT_FILES, PlotData, agg_pyplot, write_plots
 
-__all__ = ["ENV", "MAX_WORKERS", "PlotWorkers", "worker_count"]
+__all__ = ["ENV", "MAX_WORKERS", "REPLY_TIMEOUT", "PlotWorkers", "worker_count"]
 
 _log = logging.getLogger(__name__)
 
@@ -47,22 +53,38 @@ ENV = "WMM_PLOT_WORKERS"
 #: The most plot workers: one per figure.
 MAX_WORKERS = len(PLOT_FILES)
 
+#: [s] from :meth:`PlotWorkers.submit` within which a worker must take its job and reply;
+#: after it the worker is ended and its figures are drawn by the caller. The paper's eight
+#: figures take a worker 0.5 s; 10,000 obstacles a few seconds.
+REPLY_TIMEOUT = 600.0
+
 #: The default's count, where this process may use two cores or more. One worker draws
 #: the eight figures in 0.5-0.6 s after the run. Two draw them in 0.3-0.4 s, but their
 #: imports (0.8 s of CPU each) slowed the run itself by 0.25-0.3 s on two cores, and the
 #: run ended no sooner (docs/performance.md, run 17).
 _DEFAULT_WORKERS = 1
 
+#: Workers need POSIX: a pipe passed to the child (``pass_fds``) and ``select`` on pipes.
+_POSIX = os.name == "posix"
 
-#: A worker's program: a lower priority first (it shares a core with the run only when
-#: no other is free, and the run's core is the run's), then :func:`_main`.
-_WORKER = (
-    "import os\n"
-    "if hasattr(os, 'nice'):\n"
-    "    os.nice(10)\n"
-    "from wmm.results.plot_workers import _main\n"
-    "_main()\n"
-)
+
+def _program() -> str:
+    """A worker's program (``python -c``): this process's ``sys.path`` (so it imports what
+    this process would, not what lies in the folder it was started in), a lower priority
+    (it gives way where the cores are busy), then :func:`_main`, or a quiet exit (the
+    caller draws) where wmm cannot be imported."""
+    return (
+        "import sys\n"
+        f"sys.path[:] = {sys.path!r}\n"
+        "import os\n"
+        "try:\n"
+        "    if hasattr(os, 'nice'):\n"
+        "        os.nice(10)\n"
+        "    from wmm.results.plot_workers import _main\n"
+        "except BaseException:\n"
+        "    os._exit(3)\n"
+        "_main(int(sys.argv[1]))\n"
+    )
 
 
 def _usable_cores() -> int:
@@ -74,19 +96,16 @@ def _usable_cores() -> int:
 
 
 def worker_count() -> int:
-    """How many plot workers to start: ``WMM_PLOT_WORKERS`` when set, else
-    1 when this process may use at least two cores, else 0.
+    """How many plot workers to start: ``WMM_PLOT_WORKERS`` when set, else 1 when this
+    process may use at least two cores (on POSIX), else 0.
 
     Raises:
         WmmError: ``WMM_PLOT_WORKERS`` is not a whole number from 0 to 8.
     """
     raw = os.environ.get(ENV, "").strip()
     if not raw:
-        return _DEFAULT_WORKERS if _usable_cores() >= 2 else 0
-    try:
-        count = int(raw)
-    except ValueError:
-        count = -1
+        return _DEFAULT_WORKERS if _POSIX and _usable_cores() >= 2 else 0
+    count = int(raw) if raw.isascii() and raw.isdigit() else -1
     if not 0 <= count <= MAX_WORKERS:
         raise WmmError(
             f"{ENV}={raw!r}: must be a whole number from 0 (draw the plots in the wmm "
@@ -95,13 +114,27 @@ def worker_count() -> int:
     return count
 
 
-def _worker_env() -> dict[str, str]:
-    """The workers' environment: this one, with the folder that holds this ``wmm`` package
-    first on ``PYTHONPATH`` (so a worker imports the same code, wherever it came from)."""
-    env = dict(os.environ)
-    root = str(Path(__file__).resolve().parents[2])
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
-    return env
+class _Worker:
+    """A worker process, its job's pipe (its stdin) and its reply's pipe (``reply``: our
+    end of the pipe whose other end the worker writes)."""
+
+    def __init__(self, proc: subprocess.Popen, reply: int) -> None:
+        self.proc, self.reply = proc, reply
+
+    def end(self) -> None:
+        """Kill it if it runs, and close our ends of its pipes (waiting is :meth:`wait`)."""
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.close_pipes()
+
+    def close_pipes(self) -> None:
+        stdin = self.proc.stdin
+        if stdin is not None and not stdin.closed:
+            with contextlib.suppress(OSError):
+                stdin.close()
+        if self.reply >= 0:
+            os.close(self.reply)
+            self.reply = -1
 
 
 class PlotWorkers:
@@ -110,33 +143,26 @@ class PlotWorkers:
 
     Args:
         count: how many workers; 0 starts none (then :meth:`submit` and :meth:`collect`
-            draw every figure in this process).
+            draw every figure in this process). None start where the OS is not POSIX.
     """
 
     def __init__(self, count: int) -> None:
-        self._count = count
-        self._procs: list[subprocess.Popen] = []
-        self._shares: list[tuple[subprocess.Popen | None, list[str]]] = []
+        self._count = count if _POSIX else 0
+        self._workers: list[_Worker] = []
+        self._shares: list[tuple[_Worker | None, list[str]]] = []
         self._job: tuple[Path, PlotData] | None = None
+        self._deadline = 0.0
 
     def start(self) -> PlotWorkers:
         """Start the workers. A Ctrl-C meanwhile ends those started, then is raised: it is
         held while a process is being made, so none is made that this object does not end."""
         try:
-            for _ in range(self._count - len(self._procs)):
+            for _ in range(self._count - len(self._workers)):
                 with _sigint_held():
-                    try:
-                        proc = subprocess.Popen(
-                            [sys.executable, "-c", _WORKER],
-                            stdin=subprocess.PIPE,
-                            stdout=subprocess.PIPE,
-                            env=_worker_env(),
-                            start_new_session=True,
-                        )
-                    except OSError as exc:  # no process to be had: the figures are drawn here
-                        _log.debug("plot worker not started: %s", exc)
+                    worker = _spawn()
+                    if worker is None:  # no process to be had: the figures are drawn here
                         break
-                    self._procs.append(proc)
+                    self._workers.append(worker)
         except BaseException:
             self.close()
             raise
@@ -145,29 +171,31 @@ class PlotWorkers:
     @property
     def count(self) -> int:
         """How many workers were started."""
-        return len(self._procs)
+        return len(self._workers)
 
     def submit(self, out_dir: str | Path, data: PlotData) -> None:
         """Send each worker its share of :data:`PLOT_FILES` to draw into ``out_dir``, and
         return (the figures are collected by :meth:`collect`). Without workers, nothing
-        is sent: :meth:`collect` draws them all."""
+        is sent: :meth:`collect` draws them all. A worker that cannot be sent its share
+        (it has died, the data does not pickle) is ended: its share is drawn here."""
         self._job = (Path(out_dir), data)
-        k = len(self._procs)
+        self._deadline = time.monotonic() + REPLY_TIMEOUT
+        k = len(self._workers)
         if not k:
             self._shares = [(None, list(PLOT_FILES))]
             return
         self._shares = []
-        for i, proc in enumerate(self._procs):
+        for i, worker in enumerate(self._workers):
             names = list(PLOT_FILES[i::k])
             try:
-                pickle.dump((str(out_dir), data, names), proc.stdin, protocol=5)
-                proc.stdin.close()
-            except (OSError, pickle.PicklingError) as exc:
-                _log.debug("plot worker %d not sent its figures: %s", proc.pid, exc)
-                proc.kill()
+                payload = pickle.dumps((str(out_dir), data, names), protocol=5)
+                _send(worker.proc.stdin, payload, self._deadline)
+            except Exception as exc:
+                _log.debug("plot worker %d not sent its figures: %r", worker.proc.pid, exc)
+                worker.end()
                 self._shares.append((None, names))
             else:
-                self._shares.append((proc, names))
+                self._shares.append((worker, names))
 
     def collect(self) -> list[Path]:
         """Wait for the figures of :meth:`submit`; draw here the share of a worker that
@@ -180,8 +208,8 @@ class PlotWorkers:
             raise RuntimeError("PlotWorkers.collect before submit")
         out_dir, data = self._job
         drawn: dict[str, Path] = {}
-        for proc, names in self._shares:
-            paths = None if proc is None else _reply(proc, len(names))
+        for worker, names in self._shares:
+            paths = None if worker is None else _reply(worker, len(names), self._deadline)
             if paths is None:
                 paths = write_plots(out_dir, data, names)
             drawn.update(zip(names, paths, strict=True))
@@ -191,21 +219,17 @@ class PlotWorkers:
     def close(self) -> None:
         """End the workers still running (a run that stopped before its plots), and wait
         for each (a Ctrl-C meanwhile is raised after)."""
-        procs, self._procs = self._procs, []
-        for proc in procs:
-            if proc.poll() is None:
-                proc.kill()
+        workers, self._workers = self._workers, []
+        for worker in workers:
+            worker.end()
         interrupted = None
-        for proc in procs:
+        for worker in workers:
             while True:
                 try:
-                    proc.wait()
+                    worker.proc.wait()
                     break
                 except KeyboardInterrupt as exc:  # the wait is a moment: finish it
                     interrupted = exc
-            for stream in (proc.stdin, proc.stdout):
-                if stream is not None and not stream.closed:
-                    stream.close()
         if interrupted is not None:
             raise interrupted
 
@@ -214,6 +238,28 @@ class PlotWorkers:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _spawn() -> _Worker | None:
+    """A worker started: its stdin our pipe for the job, its stdout our stderr (what it
+    prints is never mixed with ours), and a pipe for its reply; ``None`` if it could not be
+    started."""
+    r, w = os.pipe()
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, "-c", _program(), str(w)],
+            stdin=subprocess.PIPE,
+            stdout=2,
+            pass_fds=(w,),
+            start_new_session=True,
+        )
+    except (OSError, ValueError) as exc:
+        os.close(r)
+        os.close(w)
+        _log.debug("plot worker not started: %r", exc)
+        return None
+    os.close(w)  # the worker's end: the reply's end of file is the worker's
+    return _Worker(proc, r)
 
 
 @contextlib.contextmanager
@@ -231,22 +277,63 @@ def _sigint_held():
         mask(signal.SIG_SETMASK, before)
 
 
-def _reply(proc: subprocess.Popen, count: int) -> list[Path] | None:
-    """A worker's ``count`` drawn paths, or ``None`` when it failed (logged at debug level)."""
+class _TimedOut(OSError):
+    """A worker did not take its job or reply before the deadline."""
+
+
+def _send(stream, payload: bytes, deadline: float) -> None:
+    """Write ``payload`` into the worker's stdin and close it, by ``deadline``."""
+    fd = stream.fileno()
+    os.set_blocking(fd, False)
+    view = memoryview(payload)
+    while view:
+        left = deadline - time.monotonic()
+        if left <= 0 or not select.select([], [fd], [], left)[1]:
+            raise _TimedOut(f"the job not taken within {REPLY_TIMEOUT:g} s")
+        try:
+            view = view[os.write(fd, view[:65536]) :]
+        except BlockingIOError:
+            continue
+    stream.close()
+
+
+def _read_all(fd: int, deadline: float) -> bytes:
+    """What the worker writes on its reply pipe, to its end, by ``deadline``."""
+    chunks = []
+    while True:
+        left = deadline - time.monotonic()
+        if left <= 0 or not select.select([fd], [], [], left)[0]:
+            raise _TimedOut(f"no reply within {REPLY_TIMEOUT:g} s")
+        chunk = os.read(fd, 65536)
+        if not chunk:
+            return b"".join(chunks)
+        chunks.append(chunk)
+
+
+def _reply(worker: _Worker, count: int, deadline: float) -> list[Path] | None:
+    """A worker's ``count`` drawn paths, or ``None`` when it failed (logged at debug level:
+    then it has been ended, and the caller draws its share)."""
     try:
-        reply = pickle.load(proc.stdout)
-    except (EOFError, OSError, pickle.UnpicklingError) as exc:
-        reply = ("error", f"no reply ({type(exc).__name__})")
-    proc.wait()
-    if _is_reply(reply) and reply[0] == "ok" and len(reply[1]) == count and proc.returncode == 0:
+        reply = pickle.loads(_read_all(worker.reply, deadline))
+    except Exception as exc:  # no reply, a truncated or garbled one, the deadline
+        reply = ("error", f"no reply ({exc!r})")
+        worker.end()
+    worker.close_pipes()
+    worker.proc.wait()
+    ok = (
+        isinstance(reply, tuple)
+        and len(reply) == 2
+        and reply[0] == "ok"
+        and isinstance(reply[1], list)
+        and len(reply[1]) == count
+        and worker.proc.returncode == 0
+    )
+    if ok:
         return [Path(p) for p in reply[1]]
-    why = reply[1] if _is_reply(reply) else f"a reply of {type(reply).__name__}"
-    _log.debug("plot worker %d failed (exit %s): %s", proc.pid, proc.returncode, why)
+    _log.debug(
+        "plot worker %d failed (exit %s): %.200r", worker.proc.pid, worker.proc.returncode, reply
+    )
     return None
-
-
-def _is_reply(reply) -> bool:
-    return isinstance(reply, tuple) and len(reply) == 2 and isinstance(reply[1], (list, str))
 
 
 def _warm_up() -> None:
@@ -270,40 +357,41 @@ def _warm_up() -> None:
     plt.close(fig)
 
 
-def _serve() -> int:
-    """A worker: import matplotlib, read one job from stdin, draw it, reply on stdout."""
+def _serve(reply_fd: int) -> int:
+    """A worker: import matplotlib, read one job from stdin, draw it (stopping before a
+    figure once its caller has gone), reply on ``reply_fd``."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the caller handles Ctrl-C, and ends us
-    reply_to = os.fdopen(os.dup(1), "wb")
-    os.dup2(2, 1)  # anything printed goes to stderr: stdout carries only the reply
+    caller = os.getppid()
     _warm_up()
     try:
         out_dir, data, names = pickle.load(sys.stdin.buffer)
-    except EOFError:  # the caller needs no plots after all, or has gone
+    except Exception:  # no job: the caller needs no plots after all, or has gone
         return 0
+    paths = []
     try:
-        reply = ("ok", [str(p) for p in write_plots(out_dir, data, names)])
+        for name in names:
+            if os.getppid() != caller:  # the caller has gone: draw nothing more for it
+                return 1
+            paths += write_plots(out_dir, data, [name])
+        reply = ("ok", [str(p) for p in paths])
     except Exception as exc:  # the caller draws this share itself, and sees the error
         reply = ("error", f"{type(exc).__name__}: {exc}")
     try:
-        pickle.dump(reply, reply_to, protocol=5)
-        reply_to.close()
+        with os.fdopen(reply_fd, "wb") as f:
+            pickle.dump(reply, f, protocol=5)
     except OSError:  # the caller has gone
         return 1
     return 0
 
 
-def _main() -> None:  # pragma: no cover - the worker process; tested through it
+def _main(reply_fd: int) -> None:  # pragma: no cover - the worker process; tested through it
     """The worker process: :func:`_serve`, then an exit without the interpreter's teardown
     (0.2-0.3 s of freeing matplotlib's objects one by one, which the caller would wait for;
     every file is closed by then)."""
-    code = _serve()
+    code = _serve(reply_fd)
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()
         except (OSError, ValueError):
             code = code or 1
     os._exit(code)
-
-
-if __name__ == "__main__":  # pragma: no cover - the worker process; tested through it
-    _main()

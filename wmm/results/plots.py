@@ -104,13 +104,14 @@ class PlotData:
 
 def _shape(ob) -> SimpleNamespace:
     """What the plots read of an obstacle: its kind (the class's name) and its dataclass
-    fields, a mesh's hull as its vertices only. Plain values, so plot data pickles into a
+    fields (another class's attributes), a mesh's hull as its vertices only. Plain values, so plot data pickles into a
     process that has not imported :mod:`wmm.collision` (:mod:`wmm.results.plot_workers`)."""
     if isinstance(ob, SimpleNamespace) and hasattr(ob, "kind"):
         return ob
-    attrs = {}
     if dataclasses.is_dataclass(ob):
         attrs = {f.name: getattr(ob, f.name) for f in dataclasses.fields(ob) if f.name != "hull"}
+    else:  # an obstacle of the caller's own class: its attributes
+        attrs = {k: v for k, v in getattr(ob, "__dict__", {}).items() if k != "hull"}
     if hasattr(ob, "hull"):
         attrs["hull"] = SimpleNamespace(vertices=np.asarray(ob.hull.vertices, dtype=float))
     return SimpleNamespace(kind=type(ob).__name__, **attrs)

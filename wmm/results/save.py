@@ -78,9 +78,9 @@ def save_outcome(outcome, out_dir: str | Path, html_writer=None, plot_workers=No
     """
     sc = outcome.scenario
     with atomic_output_dir(out_dir) as tmp:
-        if sc.outputs.plots and plot_workers is not None:
-            plot_workers.submit(tmp, plot_data(outcome))
         try:
+            if sc.outputs.plots and plot_workers is not None:
+                plot_workers.submit(tmp, plot_data(outcome))
             _write_files(outcome, tmp, html_writer, plot_workers)
         except BaseException:
             if plot_workers is not None:
