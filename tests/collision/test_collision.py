@@ -423,6 +423,75 @@ def test_broad_phase_returns_exactly_the_pairs_within_max_distance(
     assert total > 0
 
 
+def _report_arrays(report):
+    return [
+        (p.body_index, p.obstacle_index, p.element_index, p.distance, p.in_collision)
+        for p in report.pairs
+    ], [np.concatenate([p.point_robot, p.point_obstacle, p.normal]) for p in report.pairs]
+
+
+@pytest.mark.parametrize("robot_name", ["paper", "tiago"])
+def test_the_pair_screen_is_the_traversal_to_the_last_bit(
+    robot_name, paper_robot, tiago, rng, tmp_path, monkeypatch
+):
+    """Scene.distances screening pair by pair (PAIR_SCREEN_MAX) and by FCL's traversal: the
+    same pairs, elements, distances, points and normals, bit for bit, with the elements'
+    poses placed or deferred (as the field defers them), in contact too, among obstacles of
+    every kind; the pair screen computes fewer pairs."""
+    import trimesh
+
+    from wmm.collision import Mesh
+    from wmm.collision import scene as scene_module
+
+    robot = paper_robot if robot_name == "paper" else tiago
+    geometry = RobotGeometry(robot)
+    mesh = tmp_path / "block.stl"
+    trimesh.creation.box(extents=(0.5, 0.3, 0.6)).export(mesh)
+    scene = random_scene(rng, 24, half_width=3.0)
+    scene = Scene([*scene.obstacles, Mesh(str(mesh), position=(0.8, -0.9, 0.3), yaw=0.4)])
+    limit = scene_module.PAIR_SCREEN_MAX
+    assert len(geometry.elements) * len(scene) <= limit
+    calls = {"pairs": 0, "traversal": 0}
+    contacts = 0
+    for i in range(40):
+        q = robot.random_configuration(rng, platform_box=3.0)
+        deferred = i % 2 == 1
+        got = {}
+        for way, pairs in (("pairs", limit), ("traversal", 0)):
+            monkeypatch.setattr(scene_module, "PAIR_SCREEN_MAX", pairs)
+            if deferred:
+                R, p, _ = geometry.element_poses(q)
+                geometry.defer_element_poses(R, p)
+                report = scene.distances(geometry, None, 0.8, screen=False)
+            else:
+                report = scene.distances(geometry, q, 0.8)
+            got[way] = _report_arrays(report)
+            calls[way] += report.narrow_phase_calls
+            contacts += report.collision
+        assert got["pairs"][0] == got["traversal"][0]
+        for a, b in zip(got["pairs"][1], got["traversal"][1], strict=True):
+            assert np.array_equal(a, b)
+    assert contacts > 0 and calls["pairs"] < calls["traversal"], (contacts, calls)
+
+
+def test_place_elements_places_those_only(paper_robot, paper_geometry, rng):
+    """The pair screen's partial placement: the elements asked for at their deferred poses,
+    the others where they were, and a later sync places them all."""
+    geometry = RobotGeometry(paper_robot)
+    geometry.update(paper_robot.random_configuration(rng))
+    before = geometry.element_placements()
+    R, p, _ = geometry.element_poses(paper_robot.random_configuration(rng))
+    geometry.defer_element_poses(R, p)
+    geometry.place_elements([1])
+    moved = [np.array(e.object.getTranslation()) for e in geometry.elements]
+    assert np.array_equal(moved[1], p[1])
+    for k in range(len(moved)):
+        if k != 1:
+            assert np.array_equal(moved[k], before[k, :3, 3])
+    after = geometry.element_placements()  # syncs
+    assert np.array_equal(after[:, :3, 3], p) and np.array_equal(after[:, :3, :3], R)
+
+
 def test_broad_phase_work_grows_sublinearly(paper_robot, paper_geometry, rng):
     """At constant obstacle density, narrow-phase calls stay flat while N grows 64x."""
     q = np.array([0.0, 0.0, 0.3, 0.5, 0.3, -1.2])

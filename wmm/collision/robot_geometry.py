@@ -411,6 +411,20 @@ class RobotGeometry:
         self._translations = np.array(translations, dtype=float)
         self.q = None
 
+    def place_elements(self, indices) -> None:
+        """Place the FCL objects of the elements ``indices`` only, at the poses
+        :meth:`defer_element_poses` was given (if any; the others stay pending, and the
+        broad-phase tree is not refitted): for a caller that queries those objects directly
+        (:meth:`Scene.distances` screening pair by pair)."""
+        if self._pending is None:
+            return
+        rotations, translations = self._pending
+        placements = self._placements
+        for e in indices:
+            obj = placements[e][2]
+            obj.setRotation(rotations[e])
+            obj.setTranslation(translations[e])
+
     def sync(self) -> None:
         """Place the FCL objects at the poses :meth:`defer_element_poses` was given, if any."""
         if self._pending is not None:

@@ -72,6 +72,9 @@ DEFAULT_EXACT_DEPTH_LIMIT = 0.05
 _BLOCK_ROWS = 4096
 #: Bound [m] of the second, collision-only pass of :meth:`Scene.clearance`.
 _CONTACT_BOUND = 1e-9
+#: Element-obstacle pairs up to which :meth:`Scene.distances` screens pair by pair instead
+#: of FCL's traversal (above it, the bounds' arrays cost more than the traversal saves).
+PAIR_SCREEN_MAX = 4096
 #: [m] how far beyond the least distance computed at a row a pair's lower bound must be
 #: for :meth:`Scene._swept_clearances` to leave it: five times GJK's worst error seen
 #: (module docstring), so that no pair GJK would put nearer is left.
@@ -280,7 +283,20 @@ class Scene:
         """``(element, obstacle, unsigned distance, point on robot, point on obstacle)`` per
         pair below ``max_distance``, and the number of narrow-phase calls made."""
         collector = _Collector(self._request_unsigned, max_distance)
-        if broad_phase:
+        n_pairs = len(geometry.elements) * len(self._objects)
+        if broad_phase and self.screen and self._bounds.complete and n_pairs <= PAIR_SCREEN_MAX:
+            # The screen pair by pair: FCL's distance only where the pair's lower bound
+            # (module docstring of wmm.collision.screen) is within the bound. The same
+            # calls, on the same objects in the same order of arguments, as the traversal
+            # makes for those pairs, so the same numbers; no pair below the bound is left.
+            lower = self._bounds.pair_bounds(geometry.element_translations)
+            lower -= geometry.element_radii[:, None]
+            near = np.argwhere(lower < max_distance + SCREEN_MARGIN).tolist()
+            geometry.place_elements(sorted({e for e, _ in near}))
+            elements, objects = geometry.elements, self._objects
+            for e, k in near:
+                collector.callback(objects[k], elements[e].object, None)
+        elif broad_phase:
             # FCL calls the callback from Cython, which swallows an exception raised in
             # it (Ctrl-C): the signal waits until the traversal returns.
             with latch.deferred():
@@ -301,6 +317,9 @@ class Scene:
                 e, k = element_of[id1], self._index_of[id2]
                 p_robot, p_obstacle = result.nearest_points
             out.append((e, k, d, p_robot, p_obstacle))
+        # By element, then obstacle, whichever way they were found: a body's nearest element
+        # to an obstacle (_resolve) is then the same on a tie too.
+        out.sort(key=lambda hit: (hit[0], hit[1]))
         return out, collector.calls
 
     def _resolve(

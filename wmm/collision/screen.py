@@ -68,6 +68,15 @@ class ObstacleBounds:
             for o in obstacles
             if isinstance(o, Sphere)
         ]
+        #: The obstacles' indices of the cylinders, boxes and balls (spheres, then meshes),
+        #: in the order of the bounds' arrays (:meth:`pair_bounds`).
+        self._order = (
+            [i for i, o in enumerate(obstacles) if isinstance(o, Cylinder)],
+            [i for i, o in enumerate(obstacles) if isinstance(o, Box)],
+            [i for i, o in enumerate(obstacles) if isinstance(o, Sphere)]
+            + [i for i, o in enumerate(obstacles) if isinstance(o, Mesh)],
+        )
+        self.n_obstacles = len(obstacles)
         for o in obstacles:
             if isinstance(o, Mesh):
                 v = o.hull.vertices
@@ -116,6 +125,33 @@ class ObstacleBounds:
             c, radius = self._ball
             ball = np.column_stack([c, radius])
         return cyl, box, ball
+
+    def pair_bounds(self, points: np.ndarray) -> np.ndarray:
+        """(n, k): the signed distance [m] from each point ``points`` (n, 3) to each obstacle,
+        in the obstacles' order (exact for cylinders, boxes and spheres, a lower bound for
+        meshes, as :meth:`lower_bound`, which is its least over the obstacles). Only where
+        :attr:`complete`."""
+        P = np.asarray(points, dtype=float)
+        out = np.empty((len(P), self.n_obstacles))
+        cyl, box, ball = self._order
+        if self._cyl is not None:
+            c, radius, half = self._cyl
+            d = P[:, None, :] - c
+            radial = np.hypot(d[..., 0], d[..., 1]) - radius
+            axial = np.abs(d[..., 2]) - half
+            outside = np.hypot(np.maximum(radial, 0.0), np.maximum(axial, 0.0))
+            out[:, cyl] = outside + np.minimum(np.maximum(radial, axial), 0.0)
+        if self._box is not None:
+            c, R, half = self._box
+            local = np.einsum("kji,nkj->nki", R, P[:, None, :] - c)
+            u = np.abs(local) - half
+            out[:, box] = np.linalg.norm(np.maximum(u, 0.0), axis=-1) + np.minimum(
+                u.max(axis=-1), 0.0
+            )
+        if self._ball is not None:
+            c, radius = self._ball
+            out[:, ball] = np.linalg.norm(P[:, None, :] - c, axis=-1) - radius
+        return out
 
     def lower_bound(self, points: np.ndarray) -> np.ndarray:
         """(...,) the least over the obstacles of the signed distance from each point
