@@ -503,6 +503,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         def progress(t: float, duration: float) -> None:
             _latch.check()
+            plot_workers.poll()  # the next plot worker, once the one before is ready
             bar(t, duration)
 
         try:

@@ -73,7 +73,7 @@ def _draw(count, tmp_path, data):
     out = tmp_path / f"by{count}"
     out.mkdir()
     with pw.PlotWorkers(count) as workers:
-        assert workers.count == count
+        assert workers.wait_ready(120.0) == count
         workers.submit(out, data)
         paths = workers.collect()
     return out, paths
@@ -113,14 +113,14 @@ def test_an_obstacle_of_another_class_keeps_its_attributes(tmp_path):
 
 
 #: Workers that fail, each its own way (``sys.argv[1]``: the reply pipe's descriptor).
-_REPLY = "import os, pickle, sys; f = os.fdopen(int(sys.argv[1]), 'wb'); "
+_REPLY = "import os, pickle, sys; f = os.fdopen(int(sys.argv[1]), 'wb', 0); f.write(b'R'); "
 FAILING = {
     "dies": "import sys; sys.exit(3)",
     "garbage": _REPLY + "sys.stdin.buffer.read(); f.write(b'garbage')",
     "truncated": _REPLY + "sys.stdin.buffer.read(); f.write(pickle.dumps(('ok', ['a']))[:-3])",
     "too-few-paths": _REPLY + "sys.stdin.buffer.read(); pickle.dump(('ok', []), f)",
     "not-a-tuple": _REPLY + "sys.stdin.buffer.read(); pickle.dump(42, f)",
-    "stalls-after-the-job": "import sys, time; sys.stdin.buffer.read(); time.sleep(3600)",
+    "stalls-after-the-job": _REPLY + "import time; sys.stdin.buffer.read(); time.sleep(3600)",
     "takes-no-job": "import time; time.sleep(3600)",
 }
 
@@ -134,6 +134,7 @@ def test_a_failed_worker_s_share_is_drawn_here(tmp_path, monkeypatch, every_kind
     big = _data(every_kind.obstacles, n=20_000)  # a job larger than a pipe's buffer
     assert len(pickle.dumps(big)) > 1_000_000
     with pw.PlotWorkers(2) as workers:
+        workers.wait_ready(2.0 if how in ("dies", "takes-no-job") else 60.0)
         procs = [w.proc for w in workers._workers]
         workers.submit(tmp_path, big if "job" in how else every_kind)
         paths = workers.collect()
@@ -157,6 +158,7 @@ def test_a_worker_imports_what_the_caller_would(tmp_path, monkeypatch, every_kin
     out = tmp_path / "out"
     out.mkdir()
     with pw.PlotWorkers(1) as workers:
+        assert workers.wait_ready(120.0) == 1
         workers.submit(out, every_kind)
         assert workers._shares[0][0] is not None  # sent to the worker
         reply = pw._reply(workers._shares[0][0], len(PLOT_FILES), workers._deadline)
@@ -174,6 +176,7 @@ def test_an_error_in_a_figure_is_raised_here(tmp_path, every_kind):
     with pytest.raises(IndexError) as alone:
         write_plots(tmp_path, bad, PLOT_FILES[:1])
     with pw.PlotWorkers(1) as workers:
+        assert workers.wait_ready(120.0) == 1
         workers.submit(tmp_path, bad)
         with pytest.raises(IndexError) as drawn:
             workers.collect()
@@ -181,9 +184,11 @@ def test_an_error_in_a_figure_is_raised_here(tmp_path, every_kind):
 
 
 def test_close_before_submit_ends_the_workers():
-    workers = pw.PlotWorkers(2).start()
+    workers = pw.PlotWorkers(2)
+    workers.wait_ready(120.0)
+    workers._start_one()  # a third, still importing
     procs = [w.proc for w in workers._workers]
-    assert len(procs) == 2
+    assert len(procs) == 3
     workers.close()
     assert all(p.poll() is not None for p in procs)
     workers.close()  # twice is harmless
@@ -208,6 +213,7 @@ def test_a_ctrl_c_while_starting_ends_the_workers_started(monkeypatch):
         workers = pw.PlotWorkers(3)
         with pytest.raises(KeyboardInterrupt):
             workers.start()
+            workers.wait_ready(120.0)
     finally:
         signal.signal(signal.SIGINT, previous)
     assert len(started) == 2 and all(p.returncode is not None for p in started)
@@ -226,7 +232,7 @@ def test_no_workers_draws_here(tmp_path, every_kind, alone):
 
 @pytest.mark.parametrize(
     ("value", "cores", "expected"),
-    [(None, 1, 0), (None, 2, 1), (None, 64, 1), ("0", 8, 0), (" 3 ", 1, 3), ("8", 2, 8)],
+    [(None, 1, 0), (None, 2, 2), (None, 64, 2), ("0", 8, 0), (" 3 ", 1, 3), ("8", 2, 8)],
 )
 def test_worker_count(monkeypatch, value, cores, expected):
     monkeypatch.setattr(pw, "_usable_cores", lambda: cores)

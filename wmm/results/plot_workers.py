@@ -2,13 +2,16 @@
 
 ``wmm run``'s eight figures cost a fresh process 1.1-1.4 s: matplotlib's import (about
 0.5 s) and each figure's build and PNG (70-120 ms). None of it needs the run until the
-run is over. :class:`PlotWorkers` starts its processes when the scenario has been checked;
-each imports matplotlib while the run goes on (on another core) and then waits. When the
-run is over, :meth:`PlotWorkers.submit` sends each worker the plot data and its share of
-:data:`~wmm.results.plots.PLOT_FILES` (worker ``i`` of ``k`` draws ``PLOT_FILES[i::k]``),
-the caller writes its other files meanwhile, and :meth:`PlotWorkers.collect` waits for
-the figures. Each figure is drawn by :func:`~wmm.results.plots.write_plots` as in one
-process: the same files, byte for byte (tests/results/test_plot_workers.py).
+run is over. :class:`PlotWorkers` starts its first process when the scenario has been
+checked; it imports matplotlib while the run goes on (on another core), says it is ready
+(:data:`READY` on its reply pipe) and waits. The run's progress callback
+(:meth:`PlotWorkers.poll`) then starts the next, so that no two import at once beside the
+run. When the run is over, :meth:`PlotWorkers.submit` sends each worker ready by then the
+plot data and its share of :data:`~wmm.results.plots.PLOT_FILES` (worker ``i`` of ``k``
+draws ``PLOT_FILES[i::k]``), the caller writes its other files meanwhile, and
+:meth:`PlotWorkers.collect` waits for the figures. Each figure is drawn by
+:func:`~wmm.results.plots.write_plots` as in one process: the same files, byte for byte
+(tests/results/test_plot_workers.py).
 
 Whatever goes wrong in a worker (it could not start, import or draw; it died; it took no
 job or gave no reply within :data:`REPLY_TIMEOUT`), its share is drawn in the calling
@@ -20,7 +23,7 @@ which ends the workers (:meth:`PlotWorkers.close`); a worker whose caller has go
 the end of its input and exits, or, while drawing, stops before its next figure. POSIX
 only (pipes passed to a child, ``select`` on them): elsewhere no worker starts.
 
-How many: :func:`worker_count`, from ``WMM_PLOT_WORKERS`` (unset: one when this process
+How many: :func:`worker_count`, from ``WMM_PLOT_WORKERS`` (unset: two when this process
 may use two cores or more, else none: on one core a worker only adds its start to the
 run's time).
 """
@@ -29,6 +32,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import math
 import os
 import pickle
 import select
@@ -59,10 +63,18 @@ MAX_WORKERS = len(PLOT_FILES)
 REPLY_TIMEOUT = 600.0
 
 #: The default's count, where this process may use two cores or more. One worker draws
-#: the eight figures in 0.5-0.6 s after the run. Two draw them in 0.3-0.4 s, but their
-#: imports (0.8 s of CPU each) slowed the run itself by 0.25-0.3 s on two cores, and the
-#: run ended no sooner (docs/performance.md, run 17).
-_DEFAULT_WORKERS = 1
+#: the eight figures in 0.5-0.6 s after the run, two in 0.3-0.4 s. Started together, two
+#: workers' imports (0.8 s of CPU each) slowed the run itself by 0.25-0.3 s on two cores,
+#: and it ended no sooner; so the second starts when the first is ready
+#: (:meth:`PlotWorkers.poll`), and one core is the run's throughout (docs/performance.md,
+#: run 17).
+_DEFAULT_WORKERS = 2
+
+#: What a worker writes on its reply pipe once it is ready to draw.
+READY = b"R"
+
+#: [s] between two looks of :meth:`PlotWorkers.poll` at whether the newest worker is ready.
+_POLL_PERIOD = 0.05
 
 #: Workers need POSIX: a pipe passed to the child (``pass_fds``) and ``select`` on pipes.
 _POSIX = os.name == "posix"
@@ -96,7 +108,7 @@ def _usable_cores() -> int:
 
 
 def worker_count() -> int:
-    """How many plot workers to start: ``WMM_PLOT_WORKERS`` when set, else 1 when this
+    """How many plot workers to start: ``WMM_PLOT_WORKERS`` when set, else 2 when this
     process may use at least two cores (on POSIX), else 0.
 
     Raises:
@@ -120,6 +132,16 @@ class _Worker:
 
     def __init__(self, proc: subprocess.Popen, reply: int) -> None:
         self.proc, self.reply = proc, reply
+        #: Whether it has said it is ready (matplotlib imported, :data:`READY` read).
+        self.ready = False
+
+    def check_ready(self) -> bool:
+        """Whether it is ready, without waiting: its :data:`READY` byte read if it is there."""
+        if not self.ready and self.reply >= 0 and select.select([self.reply], [], [], 0)[0]:
+            self.ready = os.read(self.reply, len(READY)) == READY
+            if not self.ready:  # it died before it was ready
+                self.end()
+        return self.ready
 
     def end(self) -> None:
         """Kill it if it runs, and close our ends of its pipes (waiting is :meth:`wait`)."""
@@ -152,21 +174,60 @@ class PlotWorkers:
         self._shares: list[tuple[_Worker | None, list[str]]] = []
         self._job: tuple[Path, PlotData] | None = None
         self._deadline = 0.0
+        self._looked = -math.inf
+        self._spawn_failed = False
 
     def start(self) -> PlotWorkers:
-        """Start the workers. A Ctrl-C meanwhile ends those started, then is raised: it is
-        held while a process is being made, so none is made that this object does not end."""
+        """Start the first worker; :meth:`poll` starts each next one when the one before is
+        ready, so that no two import at once beside the run. A Ctrl-C meanwhile ends those
+        started, then is raised: it is held while a process is being made, so none is made
+        that this object does not end."""
+        if self._count > len(self._workers) == 0:
+            self._start_one()
+        return self
+
+    def poll(self) -> None:
+        """Start the next worker if the newest is ready (at most every 0.05 s a look; cheap
+        enough for a run's progress callback)."""
+        if len(self._workers) >= self._count or self._spawn_failed:
+            return
+        now = time.monotonic()
+        if now - self._looked < _POLL_PERIOD:
+            return
+        self._looked = now
+        if not self._workers or self._workers[-1].check_ready():
+            self._start_one()
+
+    def wait_ready(self, timeout: float) -> int:
+        """Start the workers one after the other, each when the one before is ready, and
+        wait for all to be ready, for at most ``timeout`` [s]; return how many are (for a
+        caller with nothing to do meanwhile, and the tests)."""
+        deadline = time.monotonic() + timeout
+        while True:
+            if self._workers and not self._workers[-1].ready:
+                left = deadline - time.monotonic()
+                newest = self._workers[-1]
+                if left <= 0 or newest.reply < 0:
+                    break
+                select.select([newest.reply], [], [], left)
+                if not newest.check_ready():
+                    continue
+            if len(self._workers) >= self._count or self._spawn_failed:
+                break
+            self._start_one()
+        return sum(w.ready for w in self._workers)
+
+    def _start_one(self) -> None:
         try:
-            for _ in range(self._count - len(self._workers)):
-                with _sigint_held():
-                    worker = _spawn()
-                    if worker is None:  # no process to be had: the figures are drawn here
-                        break
+            with _sigint_held():
+                worker = _spawn()
+                if worker is None:  # no process to be had: the figures are drawn here
+                    self._spawn_failed = True
+                else:
                     self._workers.append(worker)
         except BaseException:
             self.close()
             raise
-        return self
 
     @property
     def count(self) -> int:
@@ -180,12 +241,18 @@ class PlotWorkers:
         (it has died, the data does not pickle) is ended: its share is drawn here."""
         self._job = (Path(out_dir), data)
         self._deadline = time.monotonic() + REPLY_TIMEOUT
-        k = len(self._workers)
+        # The workers ready by now share the figures; one still importing would make them
+        # wait for it, and is ended (the first takes them all if none is ready yet).
+        ready = [w for w in self._workers if w.check_ready()] or self._workers[:1]
+        for worker in self._workers:
+            if worker not in ready:
+                worker.end()
+        k = len(ready)
         if not k:
             self._shares = [(None, list(PLOT_FILES))]
             return
         self._shares = []
-        for i, worker in enumerate(self._workers):
+        for i, worker in enumerate(ready):
             names = list(PLOT_FILES[i::k])
             try:
                 payload = pickle.dumps((str(out_dir), data, names), protocol=5)
@@ -314,7 +381,12 @@ def _reply(worker: _Worker, count: int, deadline: float) -> list[Path] | None:
     """A worker's ``count`` drawn paths, or ``None`` when it failed (logged at debug level:
     then it has been ended, and the caller draws its share)."""
     try:
-        reply = pickle.loads(_read_all(worker.reply, deadline))
+        raw = _read_all(worker.reply, deadline)
+        if not worker.ready:  # its READY byte is still in front of the reply
+            if raw[: len(READY)] != READY:
+                raise ValueError("no ready byte before the reply")
+            raw = raw[len(READY) :]
+        reply = pickle.loads(raw)
     except Exception as exc:  # no reply, a truncated or garbled one, the deadline
         reply = ("error", f"no reply ({exc!r})")
         worker.end()
@@ -363,6 +435,10 @@ def _serve(reply_fd: int) -> int:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the caller handles Ctrl-C, and ends us
     caller = os.getppid()
     _warm_up()
+    try:
+        os.write(reply_fd, READY)
+    except OSError:  # the caller has gone
+        return 1
     try:
         out_dir, data, names = pickle.load(sys.stdin.buffer)
     except Exception:  # no job: the caller needs no plots after all, or has gone
