@@ -213,8 +213,8 @@ def _plot_worker_rows(robot: Robot, quick: bool) -> list[BenchResult]:
             "s",
             without,
             with_ / without,
-            f"the default on {os.cpu_count()} cores: the worker imports matplotlib during the "
-            f"run; the least of {n}, alternating with the row above",
+            f"the default on {os.cpu_count()} cores: the workers import matplotlib during the "
+            f"run, one after the other; the least of {n}, alternating with the row above",
         ),
     ]
 
