@@ -131,6 +131,7 @@ def test_a_failed_worker_s_share_is_drawn_here(tmp_path, monkeypatch, every_kind
     figures are drawn here, the same bytes, and it has been ended."""
     monkeypatch.setattr(pw, "_program", lambda: FAILING[how])
     monkeypatch.setattr(pw, "REPLY_TIMEOUT", 2.0)
+    monkeypatch.setattr(pw, "READY_TIMEOUT", 1.0)
     big = _data(every_kind.obstacles, n=20_000)  # a job larger than a pipe's buffer
     assert len(pickle.dumps(big)) > 1_000_000
     with pw.PlotWorkers(2) as workers:
@@ -195,8 +196,12 @@ def test_close_before_submit_ends_the_workers():
 
 
 def test_a_ctrl_c_while_starting_ends_the_workers_started(monkeypatch):
-    """A Ctrl-C held while a worker is made is raised after it is kept, then every worker
-    started is ended: none is left to finish its imports alone."""
+    """With the program's Ctrl-C latch (wmm.interrupt), a Ctrl-C while a worker is made is
+    held and raised once the worker is kept, then every worker started is ended: none is
+    left to finish its imports alone. (Blocking SIGINT in the main thread is not enough:
+    OpenBLAS's threads take it, and Python raises it in the main thread anyway.)"""
+    from wmm.interrupt import latch
+
     started = []
     popen = pw.subprocess.Popen
 
@@ -209,12 +214,14 @@ def test_a_ctrl_c_while_starting_ends_the_workers_started(monkeypatch):
 
     monkeypatch.setattr(pw.subprocess, "Popen", popen_then_ctrl_c)
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    latch.install(armed=True)
     try:
         workers = pw.PlotWorkers(3)
         with pytest.raises(KeyboardInterrupt):
             workers.start()
             workers.wait_ready(120.0)
     finally:
+        latch.uninstall()
         signal.signal(signal.SIGINT, previous)
     assert len(started) == 2 and all(p.returncode is not None for p in started)
     assert workers.count == 0
@@ -354,3 +361,67 @@ def test_a_failure_while_the_worker_draws_leaves_nothing(tmp_path, monkeypatch):
     assert _tagged(tag) == []
     assert sorted(p.name for p in tmp_path.iterdir()) == ["res", "s.yaml"]
     assert sorted(p.name for p in out.iterdir()) == [".wmm-results.json", "summary.json"]
+
+
+def test_poll_never_fails_the_run(monkeypatch):
+    """poll() runs in the simulation's progress callback: a worker that cannot be made (no
+    descriptors, no process) stops the starts, and nothing is raised."""
+
+    def no_pipe():
+        raise OSError(24, "Too many open files")
+
+    monkeypatch.setattr(pw.os, "pipe", no_pipe)
+    assert pw._spawn() is None
+    monkeypatch.undo()
+
+    def broken():
+        raise RuntimeError("cannot start")
+
+    with pw.PlotWorkers(2) as workers:
+        monkeypatch.setattr(pw, "_spawn", broken)
+        workers._looked = -1e9
+        workers._workers[0].ready = True  # as if it had said so: the next is due
+        workers.poll()
+        assert workers._spawn_failed and workers.count == 1
+        workers._looked = -1e9
+        workers.poll()  # no more tries
+        assert workers.count == 1
+
+
+def test_a_first_worker_never_ready_is_not_waited_for(monkeypatch, tmp_path, every_kind):
+    """A run shorter than a worker's imports: submit waits READY_TIMEOUT for the first
+    worker, then the caller draws every figure (not REPLY_TIMEOUT, 600 s, for a worker that
+    is still importing)."""
+    monkeypatch.setattr(pw, "_program", lambda: "import time; time.sleep(3600)")
+    monkeypatch.setattr(pw, "READY_TIMEOUT", 0.5)
+    with pw.PlotWorkers(2) as workers:
+        proc = workers._workers[0].proc
+        workers.submit(tmp_path, every_kind)
+        assert workers._shares == [(None, list(PLOT_FILES))]
+        assert proc.returncode is not None  # ended and reaped
+        assert [p.name for p in workers.collect()] == list(PLOT_FILES)
+
+
+def test_descriptors_past_1024(tmp_path, every_kind, alone):
+    """A caller with more than 1024 descriptors open (select() refuses those): the worker's
+    pipes are waited on with poll(), and it draws as usual."""
+    import resource
+
+    soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+    if hard != resource.RLIM_INFINITY and hard < 1200:
+        pytest.skip(f"RLIMIT_NOFILE's hard limit is {hard}")
+    resource.setrlimit(resource.RLIMIT_NOFILE, (max(soft, 1200), hard))
+    held = [os.open(os.devnull, os.O_RDONLY) for _ in range(1100)]
+    try:
+        with pw.PlotWorkers(1) as workers:
+            assert workers.wait_ready(120.0) == 1
+            assert workers._workers[0].reply >= 1024
+            workers.submit(tmp_path, every_kind)
+            assert workers._shares[0][0] is not None  # sent to the worker
+            paths = workers.collect()
+    finally:
+        for fd in held:
+            os.close(fd)
+        resource.setrlimit(resource.RLIMIT_NOFILE, (soft, hard))
+    for p in paths:
+        assert p.read_bytes() == alone[p.name], p.name

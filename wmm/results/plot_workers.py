@@ -43,9 +43,18 @@ import time
 from pathlib import Path
 
 from ..errors import WmmError
+from ..interrupt import latch
 from .plots import PLOT_FILES, PlotData, agg_pyplot, write_plots
 
-__all__ = ["ENV", "MAX_WORKERS", "REPLY_TIMEOUT", "PlotWorkers", "worker_count"]
+__all__ = [
+    "ENV",
+    "MAX_WORKERS",
+    "READY",
+    "READY_TIMEOUT",
+    "REPLY_TIMEOUT",
+    "PlotWorkers",
+    "worker_count",
+]
 
 _log = logging.getLogger(__name__)
 
@@ -72,6 +81,11 @@ _DEFAULT_WORKERS = 2
 
 #: What a worker writes on its reply pipe once it is ready to draw.
 READY = b"R"
+
+#: [s] that :meth:`PlotWorkers.submit` waits for the first worker to be ready when none is
+#: (a run shorter than the worker's imports, 0.5-1 s); after it, the figures are drawn by
+#: the caller.
+READY_TIMEOUT = 10.0
 
 #: [s] between two looks of :meth:`PlotWorkers.poll` at whether the newest worker is ready.
 _POLL_PERIOD = 0.05
@@ -137,10 +151,14 @@ class _Worker:
 
     def check_ready(self) -> bool:
         """Whether it is ready, without waiting: its :data:`READY` byte read if it is there."""
-        if not self.ready and self.reply >= 0 and select.select([self.reply], [], [], 0)[0]:
-            self.ready = os.read(self.reply, len(READY)) == READY
-            if not self.ready:  # it died before it was ready
-                self.end()
+        try:
+            if not self.ready and self.reply >= 0 and _wait_for(self.reply, 0.0):
+                self.ready = os.read(self.reply, len(READY)) == READY
+                if not self.ready:  # it died before it was ready
+                    self.end()
+        except (OSError, ValueError) as exc:  # not to be read: as good as dead
+            _log.debug("plot worker %d unreadable: %r", self.proc.pid, exc)
+            self.end()
         return self.ready
 
     def end(self) -> None:
@@ -180,7 +198,8 @@ class PlotWorkers:
     def start(self) -> PlotWorkers:
         """Start the first worker; :meth:`poll` starts each next one when the one before is
         ready, so that no two import at once beside the run. A Ctrl-C meanwhile ends those
-        started, then is raised: it is held while a process is being made, so none is made
+        started, then is raised: where the program's Ctrl-C latch is installed
+        (:mod:`wmm.interrupt`), it is held while a process is being made, so none is made
         that this object does not end."""
         if self._count > len(self._workers) == 0:
             self._start_one()
@@ -195,8 +214,12 @@ class PlotWorkers:
         if now - self._looked < _POLL_PERIOD:
             return
         self._looked = now
-        if not self._workers or self._workers[-1].check_ready():
-            self._start_one()
+        try:
+            if not self._workers or self._workers[-1].check_ready():
+                self._start_one()
+        except Exception as exc:  # the figures are drawn anyway: never fail the run for it
+            _log.debug("plot workers: no more started: %r", exc)
+            self._spawn_failed = True
 
     def wait_ready(self, timeout: float) -> int:
         """Start the workers one after the other, each when the one before is ready, and
@@ -209,7 +232,7 @@ class PlotWorkers:
                 newest = self._workers[-1]
                 if left <= 0 or newest.reply < 0:
                     break
-                select.select([newest.reply], [], [], left)
+                _wait_for(newest.reply, left)
                 if not newest.check_ready():
                     continue
             if len(self._workers) >= self._count or self._spawn_failed:
@@ -218,16 +241,21 @@ class PlotWorkers:
         return sum(w.ready for w in self._workers)
 
     def _start_one(self) -> None:
+        """One more worker; where none can be made, no more tries (the figures are drawn
+        anyway). A Ctrl-C meanwhile ends every worker started, then is raised."""
         try:
-            with _sigint_held():
+            with latch.deferred():
                 worker = _spawn()
                 if worker is None:  # no process to be had: the figures are drawn here
                     self._spawn_failed = True
                 else:
                     self._workers.append(worker)
-        except BaseException:
+        except KeyboardInterrupt:
             self.close()
             raise
+        except Exception as exc:  # never fail the run for a worker
+            _log.debug("plot worker not started: %r", exc)
+            self._spawn_failed = True
 
     @property
     def count(self) -> int:
@@ -243,10 +271,15 @@ class PlotWorkers:
         self._deadline = time.monotonic() + REPLY_TIMEOUT
         # The workers ready by now share the figures; one still importing would make them
         # wait for it, and is ended (the first takes them all if none is ready yet).
-        ready = [w for w in self._workers if w.check_ready()] or self._workers[:1]
+        ready = [w for w in self._workers if w.check_ready()]
+        if not ready and self._workers:  # a short run: the first may be nearly ready
+            first = self._workers[0]
+            if first.reply >= 0 and _wait_for(first.reply, READY_TIMEOUT) and first.check_ready():
+                ready = [first]
         for worker in self._workers:
             if worker not in ready:
                 worker.end()
+                worker.proc.wait()  # killed: a moment
         k = len(ready)
         if not k:
             self._shares = [(None, list(PLOT_FILES))]
@@ -311,7 +344,11 @@ def _spawn() -> _Worker | None:
     """A worker started: its stdin our pipe for the job, its stdout our stderr (what it
     prints is never mixed with ours), and a pipe for its reply; ``None`` if it could not be
     started."""
-    r, w = os.pipe()
+    try:
+        r, w = os.pipe()
+    except OSError as exc:  # no descriptors to be had
+        _log.debug("plot worker not started: %r", exc)
+        return None
     try:
         proc = subprocess.Popen(
             [sys.executable, "-c", _program(), str(w)],
@@ -329,19 +366,12 @@ def _spawn() -> _Worker | None:
     return _Worker(proc, r)
 
 
-@contextlib.contextmanager
-def _sigint_held():
-    """SIGINT held (blocked, then delivered) within the block, where the OS can do that.
-    (A worker made meanwhile starts with it blocked, too: it ignores SIGINT anyway.)"""
-    mask = getattr(signal, "pthread_sigmask", None)
-    if mask is None:
-        yield
-        return
-    before = mask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        yield
-    finally:
-        mask(signal.SIG_SETMASK, before)
+def _wait_for(fd: int, timeout: float, write: bool = False) -> bool:
+    """Whether ``fd`` can be read (``write``: written) within ``timeout`` [s]: ``poll``,
+    which takes any descriptor (``select`` refuses those from 1024 on)."""
+    poller = select.poll()
+    poller.register(fd, select.POLLOUT if write else select.POLLIN)
+    return bool(poller.poll(max(0, math.ceil(timeout * 1000.0))))
 
 
 class _TimedOut(OSError):
@@ -355,7 +385,7 @@ def _send(stream, payload: bytes, deadline: float) -> None:
     view = memoryview(payload)
     while view:
         left = deadline - time.monotonic()
-        if left <= 0 or not select.select([], [fd], [], left)[1]:
+        if left <= 0 or not _wait_for(fd, left, write=True):
             raise _TimedOut(f"the job not taken within {REPLY_TIMEOUT:g} s")
         try:
             view = view[os.write(fd, view[:65536]) :]
@@ -369,7 +399,7 @@ def _read_all(fd: int, deadline: float) -> bytes:
     chunks = []
     while True:
         left = deadline - time.monotonic()
-        if left <= 0 or not select.select([fd], [], [], left)[0]:
+        if left <= 0 or not _wait_for(fd, left):
             raise _TimedOut(f"no reply within {REPLY_TIMEOUT:g} s")
         chunk = os.read(fd, 65536)
         if not chunk:
