@@ -149,10 +149,11 @@ class _Worker:
         #: Whether it has said it is ready (matplotlib imported, :data:`READY` read).
         self.ready = False
 
-    def check_ready(self) -> bool:
-        """Whether it is ready, without waiting: its :data:`READY` byte read if it is there."""
+    def check_ready(self, timeout: float = 0.0) -> bool:
+        """Whether it is ready, waiting at most ``timeout`` [s] for its :data:`READY` byte
+        (read if it is there)."""
         try:
-            if not self.ready and self.reply >= 0 and _wait_for(self.reply, 0.0):
+            if not self.ready and self.reply >= 0 and _wait_for(self.reply, timeout):
                 self.ready = os.read(self.reply, len(READY)) == READY
                 if not self.ready:  # it died before it was ready
                     self.end()
@@ -162,7 +163,7 @@ class _Worker:
         return self.ready
 
     def end(self) -> None:
-        """Kill it if it runs, and close our ends of its pipes (waiting is :meth:`wait`)."""
+        """Kill it if it runs, and close our ends of its pipes (the caller waits for it)."""
         if self.proc.poll() is None:
             self.proc.kill()
         self.close_pipes()
@@ -226,15 +227,7 @@ class PlotWorkers:
         wait for all to be ready, for at most ``timeout`` [s]; return how many are (for a
         caller with nothing to do meanwhile, and the tests)."""
         deadline = time.monotonic() + timeout
-        while True:
-            if self._workers and not self._workers[-1].ready:
-                left = deadline - time.monotonic()
-                newest = self._workers[-1]
-                if left <= 0 or newest.reply < 0:
-                    break
-                _wait_for(newest.reply, left)
-                if not newest.check_ready():
-                    continue
+        while not self._workers or self._workers[-1].check_ready(deadline - time.monotonic()):
             if len(self._workers) >= self._count or self._spawn_failed:
                 break
             self._start_one()
@@ -272,10 +265,8 @@ class PlotWorkers:
         # The workers ready by now share the figures; one still importing would make them
         # wait for it, and is ended (the first takes them all if none is ready yet).
         ready = [w for w in self._workers if w.check_ready()]
-        if not ready and self._workers:  # a short run: the first may be nearly ready
-            first = self._workers[0]
-            if first.reply >= 0 and _wait_for(first.reply, READY_TIMEOUT) and first.check_ready():
-                ready = [first]
+        if not ready and self._workers and self._workers[0].check_ready(READY_TIMEOUT):
+            ready = self._workers[:1]  # a short run: the first was nearly ready
         for worker in self._workers:
             if worker not in ready:
                 worker.end()
