@@ -481,8 +481,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 f"--html {args.html} is inside --out {out_dir}, which the run replaces; "
                 "set outputs: {html: true} in the scenario to write view.html with the results"
             )
-    # The plots' processes start now and import matplotlib while the run goes on (on
-    # another core; none on one core); ended on the way out, whichever way that is.
+    # The plots' first worker starts now and imports matplotlib while the run goes on (on
+    # another core; none on one core), the next from the progress callback once it is
+    # ready; all are ended on the way out, whichever way that is.
     workers = worker_count()  # WMM_PLOT_WORKERS checked, whether or not the run plots
     with PlotWorkers(workers if sc.outputs.plots else 0) as plot_workers:
         built = build(sc)  # once: the live view, the checks and the run share it
