@@ -18,6 +18,9 @@
 //   adaptive integrator.
 // * StageKernel.kinematics / repair: the genetic algorithm's per-candidate evaluations
 //   (wmm.redundancy.problem.PlacementProblem.kinematics, PlacementRepair._do).
+// * StageKernel.task_inverse (0.4.0): the route guide's joint guard's kinematics
+//   (wmm.planning.limits.LimitGuard._terms): the task position and the damped inverse of
+//   a square task Jacobian.
 // * StageKernel.element_poses: the collision elements' world poses
 //   (wmm.collision.RobotGeometry.element_poses).
 // * advance_filter: the planner's reference filter (wmm.planning.generator), bit for bit.
@@ -249,6 +252,38 @@ class StageKernel {
       for (Eigen::Index k = 0; k < sv.size(); ++k) w *= sv[k];
       manip[i] = w;
     }
+  }
+
+  // ---- the route guide's joint guard (wmm.planning.limits.LimitGuard)
+
+  // LimitGuard._terms at q: the task position X (5,) and the inverse of the square task
+  // Jacobian (nv == 5) from its SVD, damped below the singular-value threshold thr [m/rad]:
+  // J^-1 = V diag(s / (s^2 + lambda^2)) U^T, lambda^2 = thr^2 max(0, 1 - (s_min / thr)^2)
+  // where s_min < thr, else 0. The same numbers as the Python path to round-off (Eigen's
+  // Jacobi SVD, not LAPACK's dgesdd).
+  void task_inverse(const VecRef& q, double thr, Eigen::Ref<VectorXd> X,
+                    Eigen::Ref<RowMat> Jinv) {
+    if (nv_ != TASK) throw std::invalid_argument("task_inverse needs nv == 5 (a square J)");
+    if (q.size() != nq_ || X.size() != TASK || Jinv.rows() != TASK || Jinv.cols() != TASK)
+      throw std::invalid_argument("task_inverse: q (nq,), X (5,), Jinv (5, 5)");
+    terms_valid_ = false;  // data_ now holds another configuration's kinematics
+    fill_q(q, nullptr);
+    pinocchio::computeJointJacobians(model_, data_, qf_);
+    X.head<3>() = pinocchio::updateFramePlacement(model_, data_, ee_).translation();
+    X.tail<2>() = pinocchio::updateFramePlacement(model_, data_, pc_).translation().head<2>();
+    task_rows();
+    using Mat5 = Eigen::Matrix<double, TASK, TASK>;
+    const Mat5 J = Jt_ * H_;
+    const Eigen::JacobiSVD<Mat5> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Eigen::Matrix<double, TASK, 1>& s = svd.singularValues();
+    const double s_min = s[TASK - 1];
+    double lam2 = 0.0;
+    if (s_min < thr) {
+      const double r = s_min / thr;
+      lam2 = thr * thr * std::max(0.0, 1.0 - r * r);
+    }
+    const Eigen::Matrix<double, TASK, 1> f = s.array() / (s.array().square() + lam2);
+    Jinv = svd.matrixV() * f.asDiagonal() * svd.matrixU().transpose();
   }
 
   // PlacementRepair._do on X (N, nq) in place: up to `iterations` damped Newton steps of
@@ -507,12 +542,7 @@ class StageKernel {
     data_.M.triangularView<Eigen::StrictlyLower>() =
         data_.M.transpose().triangularView<Eigen::StrictlyLower>();
     const auto lwa = pinocchio::LOCAL_WORLD_ALIGNED;
-    Jf_.setZero();
-    Jp_.setZero();
-    pinocchio::getFrameJacobian(model_, data_, ee_, lwa, Jf_);
-    pinocchio::getFrameJacobian(model_, data_, pc_, lwa, Jp_);
-    Jt_.topRows<3>() = Jf_.topRows<3>();
-    Jt_.bottomRows<2>() = Jp_.topRows<2>();
+    task_rows();
     J_.noalias() = Jt_ * H_;
     M_.noalias() = Ht_ * data_.M * H_;
     h_.noalias() = Ht_ * data_.nle;
@@ -527,6 +557,18 @@ class StageKernel {
     cw_[0] = w[0];
     cw_[1] = w[1];
     terms_valid_ = true;
+  }
+
+  // The task rows of the end-effector's and the platform point's frame Jacobians
+  // (world-aligned axes) into Jt_ (5, model.nv), from the joint Jacobians in data_.
+  void task_rows() {
+    const auto lwa = pinocchio::LOCAL_WORLD_ALIGNED;
+    Jf_.setZero();
+    Jp_.setZero();
+    pinocchio::getFrameJacobian(model_, data_, ee_, lwa, Jf_);
+    pinocchio::getFrameJacobian(model_, data_, pc_, lwa, Jp_);
+    Jt_.topRows<3>() = Jf_.topRows<3>();
+    Jt_.bottomRows<2>() = Jp_.topRows<2>();
   }
 
   void check_ga(Eigen::Index cols) const {
@@ -946,7 +988,7 @@ class FieldKernel {
 
 NB_MODULE(wmm_accel, m) {
   m.doc() = "wmm's closed-loop stage evaluation in one compiled call (wmm.model.compiled)";
-  m.attr("__version__") = "0.3.0";
+  m.attr("__version__") = "0.4.0";
   // The Pinocchio the module was compiled against: wmm uses it only with the same version
   // (the model comes as Pinocchio's text archive).
   m.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;
@@ -965,6 +1007,7 @@ NB_MODULE(wmm_accel, m) {
       .def("element_poses_rows", &StageKernel::element_poses_rows)
       .def("kinematics", &StageKernel::kinematics)
       .def("repair", &StageKernel::repair)
+      .def("task_inverse", &StageKernel::task_inverse)
       .def("terms", &StageKernel::terms)
       .def("last_terms", &StageKernel::last_terms)
       .def("rate", &StageKernel::rate)

@@ -49,11 +49,14 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..model import compiled
 from ..model.measures import svd_measures
 from ..model.robot import Robot
 from ..task import TASK_DIM
 
 __all__ = ["GuardResult", "LimitGuard"]
+
+_ORIGIN = np.zeros(3)  # wmm-accel's kinematics() also measures |p_e - target|: unused here
 
 
 class GuardResult(NamedTuple):
@@ -126,22 +129,37 @@ class LimitGuard:
     def _terms(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(X(q), J^{-1}(q))``: the task position and the (5, 5) inverse task Jacobian,
         damped where J nears a singularity; from one kinematics pass
-        (:meth:`Robot.task_position_and_jacobian <wmm.Robot.task_position_and_jacobian>`) and
-        kept for the call at hand, which asks for some configurations more than once (issue
-        13: the same numbers; with the unchecked Jacobians of manipulability_gradient, 276 ->
-        200 us a call over the 6,831 calls of a generated scene's run)."""
+        (:meth:`Robot.task_position_and_jacobian <wmm.Robot.task_position_and_jacobian>`, or
+        wmm-accel's ``task_inverse``: :meth:`_kernel`) and kept for the call at hand, which
+        asks for some configurations more than once (issue 13: the same numbers; with the
+        unchecked Jacobians of manipulability_gradient, 276 -> 200 us a call over the 6,831
+        calls of a generated scene's run)."""
         key = (q.tobytes(), self.sigma_threshold)
         known = self._known.get(key)
         if known is None:
-            X, J = self.robot.task_position_and_jacobian(q)
-            U, s, Vt = np.linalg.svd(J)
-            thr = self.sigma_threshold
-            lam2 = thr * thr * max(0.0, 1.0 - (s[-1] / thr) ** 2) if s[-1] < thr else 0.0
-            known = X, (Vt.T * (s / (s * s + lam2))) @ U.T
+            kernel = self._kernel()
+            if kernel is not None:
+                X, inverse = np.empty(TASK_DIM), np.empty((TASK_DIM, TASK_DIM))
+                kernel.task_inverse(self.robot.check_q(q), self.sigma_threshold, X, inverse)
+                known = X, inverse
+            else:
+                X, J = self.robot.task_position_and_jacobian(q)
+                U, s, Vt = np.linalg.svd(J)
+                thr = self.sigma_threshold
+                lam2 = thr * thr * max(0.0, 1.0 - (s[-1] / thr) ** 2) if s[-1] < thr else 0.0
+                known = X, (Vt.T * (s / (s * s + lam2))) @ U.T
             if len(self._known) >= 16:  # a caller of configuration_at alone: kept small
                 self._known.clear()
             self._known[key] = known
         return known
+
+    def _kernel(self):
+        """wmm-accel's kernel of the robot's kinematics (:func:`wmm.model.compiled.arm_kernel`)
+        where it serves this process and has the guard's ``task_inverse`` (wmm-accel >=
+        0.4.0), else None: the Python path. The same numbers to round-off (Eigen's SVDs, not
+        LAPACK's; tests/planning/test_joint_guard.py)."""
+        kernel = compiled.arm_kernel(self.robot)
+        return kernel if kernel is not None and hasattr(kernel, "task_inverse") else None
 
     def _inverse(self, q: np.ndarray) -> np.ndarray:
         """(5, 5) ``J^{-1}``, damped where J nears a singularity."""
@@ -174,17 +192,31 @@ class LimitGuard:
 
     def manipulability_gradient(self, q: np.ndarray) -> tuple[float, np.ndarray]:
         """``(w, dw/dtheta)`` of the arm at ``q``: the manipulability and its gradient over
-        the arm joints (central differences, step :attr:`GRADIENT_STEP`)."""
+        the arm joints (central differences, step :attr:`GRADIENT_STEP`); the
+        ``2 n_arm + 1`` configurations in one call of wmm-accel's ``kinematics`` where it
+        serves (:meth:`_kernel`)."""
         robot, h = self.robot, self.GRADIENT_STEP
         q = robot.check_q(q)
+        n = len(q) - 3
+        kernel = self._kernel()
+        if kernel is not None:
+            Q = np.repeat(q[None, :], 2 * n + 1, axis=0)
+            arm = np.arange(n)
+            Q[1 + 2 * arm, 3 + arm] += h
+            Q[2 + 2 * arm, 3 + arm] -= h
+            err, w = np.empty(len(Q)), np.empty(len(Q))
+            kernel.kinematics(Q, _ORIGIN, err, w)
+            if np.isfinite(w).all():
+                return float(w[0]), (w[1::2] - w[2::2]) / (2.0 * h)
+            # not finite: the Python path below says which Jacobian failed
         jacobian = robot.arm_position_jacobian_unchecked  # the rows below are q's: finite
 
         def w_at(q_: np.ndarray) -> float:
             return svd_measures(jacobian(q_)).manipulability  # manipulability(), unchecked
 
         w = w_at(q)
-        grad = np.empty(len(q) - 3)
-        for j in range(len(grad)):
+        grad = np.empty(n)
+        for j in range(n):
             qp, qm = q.copy(), q.copy()
             qp[3 + j] += h
             qm[3 + j] -= h
