@@ -517,6 +517,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 viewer.close()
         _latch.check()
         _collect_no_more()
+        s = outcome.summary
+        # The verdict before the files: the eight figures are a third of the paper's run on
+        # one core (issue 13); where the results went, once they are there.
+        print(s.verdict(), flush=True)
         html_writer = None
         if args.html or sc.outputs.html:
             from .viz import html_writer_for_outcome
@@ -531,8 +535,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if html is not None:
             html_writer(html)
             print(f"animation: {html}", file=sys.stderr)
-        s = outcome.summary
-        print(s.verdict(str(out_dir)))
+        print(f"  results in {out_dir}")
         _say_why_python(args.quiet)
         if s.diverged:
             return EXIT_SIM

@@ -188,6 +188,43 @@ def test_a_full_disk_is_exit_5_and_keeps_the_old_results(scenario, tmp_path, mon
     assert sorted(p.name for p in tmp_path.iterdir()) == ["free.yaml", "r"]
 
 
+def test_the_verdict_comes_before_the_files_and_where_they_are_after(
+    scenario, tmp_path, monkeypatch, capsys
+):
+    """``wmm run`` prints its verdict when the run is over, before it writes the files and
+    draws the figures (a third of the paper's run on one core, issue 13), and where the
+    results are once they are there; a write that fails after a good run still shows the
+    verdict, then the error (exit 5)."""
+    import wmm.results as results
+
+    seen = {}
+    save = results.save_outcome
+
+    def watched(outcome, out_dir, **kwargs):
+        seen["before"] = capsys.readouterr().out
+        save(outcome, out_dir, **kwargs)
+
+    monkeypatch.setattr(results, "save_outcome", watched)
+    out = tmp_path / "r"
+    assert run(scenario, out) == EXIT_FAILED  # 0.2 s: the goal is not reached
+    after = capsys.readouterr().out
+    assert seen["before"].startswith("FAILED: ") and "simulated in" in seen["before"]
+    assert "results in" not in seen["before"]
+    assert after == f"  results in {out}\n" and (out / "summary.json").is_file()
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(results, "save_outcome", save)
+    import wmm.results.save as save_module
+
+    monkeypatch.setattr(save_module, "write_trajectory_csv", full)
+    assert run(scenario, tmp_path / "s") == EXIT_WRITE
+    printed = capsys.readouterr()
+    assert printed.out.startswith("FAILED: ") and "results in" not in printed.out
+    assert "no space left on the device" in printed.err and not (tmp_path / "s").exists()
+
+
 def test_litter_of_a_killed_run_is_removed_by_the_next(scenario, tmp_path):
     dead = 2**22 + 12345  # above the kernel's pid_max default: no such process
     for name in (f".r.tmp-{dead}-abc", f".r.old-{dead}-def"):

@@ -130,18 +130,30 @@ def stale_bytecode(root: Path | None = None) -> list[str]:
 
 def _time_cli(out: str, env: dict[str, str] | None = None):
     """``wmm run`` of the paper's scenario in a fresh process: (wall [s], CPU [s] of the
-    process and its children, the finished process)."""
-    t0 = time.perf_counter()
-    c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    proc = subprocess.run(
-        [sys.executable, "-m", "wmm", "run", str(PAPER_SCENARIO), "--quiet", "--out", out],
-        capture_output=True,
-        text=True,
-        env=None if env is None else {**os.environ, **env},
-    )
-    wall = time.perf_counter() - t0
-    c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return wall, (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime), proc
+    process and its children, the finished process, the time [s] at which the verdict's
+    first line reached stdout, or None: ``wmm run`` prints it before it writes the files and
+    draws the figures)."""
+    cmd = [sys.executable, "-m", "wmm", "run", str(PAPER_SCENARIO), "--quiet", "--out", out]
+    with tempfile.TemporaryFile("w+") as err:  # a file: a full stderr pipe would block it
+        t0 = time.perf_counter()
+        c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        child = subprocess.Popen(
+            cmd,
+            stdout=subprocess.PIPE,
+            stderr=err,
+            text=True,
+            env=None if env is None else {**os.environ, **env},
+        )
+        first = child.stdout.readline()
+        verdict = time.perf_counter() - t0 if first else None
+        rest = child.stdout.read()
+        child.stdout.close()
+        code = child.wait()
+        wall = time.perf_counter() - t0
+        c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        err.seek(0)
+        proc = subprocess.CompletedProcess(cmd, code, first + rest, err.read())
+    return wall, (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime), proc, verdict
 
 
 def _bytecode_note() -> str:
@@ -181,7 +193,7 @@ def _plot_worker_rows(robot: Robot, quick: bool) -> list[BenchResult]:
     with tempfile.TemporaryDirectory(prefix="wmm-bench-") as tmp:
         for i in range(1 if quick else 2):
             for label, env in (("without", {ENV: "0"}), ("with", None)):
-                wall, _, proc = _time_cli(f"{tmp}/{label}{i}", env)
+                wall, _, proc, _ = _time_cli(f"{tmp}/{label}{i}", env)
                 if proc.returncode != 0:
                     return [
                         BenchResult(
@@ -255,7 +267,7 @@ def _bench(robot: Robot, quick: bool, core: int | None) -> list[BenchResult]:
     rows: list[BenchResult] = []
     with tempfile.TemporaryDirectory(prefix="wmm-bench-") as tmp:
         # ---- wmm run, as a user runs it
-        wall, cli_cpu, proc = _time_cli(f"{tmp}/cli")
+        wall, cli_cpu, proc, verdict = _time_cli(f"{tmp}/cli")
         sc = load_scenario(PAPER_SCENARIO)
         if proc.returncode != 0:
             return [
@@ -318,6 +330,20 @@ def _bench(robot: Robot, quick: bool, core: int | None) -> list[BenchResult]:
             ),
         )
     )
+    if verdict is not None:
+        rows.append(
+            BenchResult(
+                "end-to-end",
+                robot.name,
+                "  wmm run to its verdict",
+                verdict,
+                "s",
+                floor,
+                verdict / floor,
+                "the same process, until the verdict's first line reached stdout: before the "
+                "files and figures",
+            )
+        )
     for integrator, (tr, run_wall, files_wall, ga, target_ga, run_cpu, files_cpu) in phases.items():
         sim_loop = tr.wall_time
         rows += [
