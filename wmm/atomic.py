@@ -42,6 +42,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from .errors import OutputError, WriteError
+from .interrupt import latch
 
 __all__ = [
     "MANIFEST",
@@ -250,11 +251,16 @@ def check_output_dir(out: str | Path) -> Path:
 
 def probe_writable(folder: Path, what: str) -> None:
     """Create and remove a file in ``folder``: permissions alone miss read-only and
-    virtual file systems (``/proc``). Raises an OutputError starting with ``what``."""
+    virtual file systems (``/proc``). Raises an OutputError starting with ``what``.
+
+    A Ctrl-C waits until the file is gone (``latch.deferred()``): one that landed between
+    its creation and its removal left it behind (``save_outcome`` probes the folder again,
+    after ``wmm run`` has printed its verdict)."""
     try:
-        fd, name = tempfile.mkstemp(prefix=".wmm-probe-", dir=folder)
-        os.close(fd)
-        os.unlink(name)
+        with latch.deferred():
+            fd, name = tempfile.mkstemp(prefix=".wmm-probe-", dir=folder)
+            os.close(fd)
+            os.unlink(name)
     except OSError as exc:
         raise OutputError(
             f"{what}: {folder} does not take new files ({exc.strerror or exc})"

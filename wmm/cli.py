@@ -41,6 +41,7 @@ __all__ = [
     "EXIT_INTERNAL",
     "EXIT_INTERRUPTED",
     "EXIT_OK",
+    "EXIT_OUTPUT",
     "EXIT_SIM",
     "EXIT_WRITE",
     "main",
@@ -52,6 +53,9 @@ EXIT_BAD_INPUT = 2
 EXIT_SIM = 3
 EXIT_INTERNAL = 4
 EXIT_WRITE = 5
+#: stdout could not be written (a closed pipe, a full device) by a command that succeeded:
+#: Python's own exit code for a failed flush at the end (wmm.__main__).
+EXIT_OUTPUT = 120
 
 #: [s] how long ``--wait`` waits for a browser when no time is given.
 DEFAULT_WAIT = 120.0
@@ -519,8 +523,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         _collect_no_more()
         s = outcome.summary
         # The verdict before the files: the eight figures are a third of the paper's run on
-        # one core (issue 13); where the results went, once they are there.
-        print(s.verdict(), flush=True)
+        # one core (issue 13); where the results went, once they are there. A stdout that
+        # takes nothing (a closed pipe, a full device) does not cost the results: they are
+        # written all the same, and a success ends with EXIT_OUTPUT.
+        try:
+            print(s.verdict(), flush=True)
+            told = True
+        except OSError:
+            told = False
         html_writer = None
         if args.html or sc.outputs.html:
             from .viz import html_writer_for_outcome
@@ -535,11 +545,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if html is not None:
             html_writer(html)
             print(f"animation: {html}", file=sys.stderr)
-        print(f"  results in {out_dir}")
+        if told:
+            print(f"  results in {out_dir}")
         _say_why_python(args.quiet)
         if s.diverged:
             return EXIT_SIM
-        return EXIT_OK if s.success else EXIT_FAILED
+        if not s.success:
+            return EXIT_FAILED
+        return EXIT_OK if told else EXIT_OUTPUT
 
 
 def _say_why_python(quiet: bool) -> None:

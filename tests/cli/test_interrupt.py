@@ -60,8 +60,50 @@ def test_ctrl_c_anywhere_ends_by_sigint_with_one_line_and_writes_nothing(repo, t
         assert {"summary.json", "trajectory.csv", *PLOT_FILES} <= {p.name for p in out.iterdir()}
         return
     assert proc.returncode == -signal.SIGINT, (proc.returncode, stdout, stderr)
-    assert stderr == "wmm: interrupted\n" and stdout == "", (stdout, stderr)
+    assert stderr == "wmm: interrupted\n", (stdout, stderr)
+    # Nothing on stdout, or the verdict of a run that was over (wmm run prints it before the
+    # files), never where results are: none were written.
+    assert stdout == "" or _verdict_alone(stdout), stdout
     assert list(tmp_path.iterdir()) == []
+
+
+def _verdict_alone(stdout: str) -> bool:
+    return stdout.startswith(("success: ", "FAILED: ")) and "results in" not in stdout
+
+
+@pytest.mark.parametrize("delay", (0.0, 0.05, 0.15, 0.3, 0.5))
+def test_ctrl_c_after_the_verdict_leaves_the_verdict_and_writes_nothing(repo, tmp_path, delay):
+    """The signal sent ``delay`` s after the verdict is read: it lands while the files and
+    figures are written (0.7 s of them after a 0.6 s run). The verdict stays, `results in`
+    does not come, the one line on stderr, SIGINT, no results folder and no temporary file
+    (at 0.0 s it landed in the output folder's write probe, which left its file behind
+    before ``probe_writable`` deferred the signal). A run that has written everything
+    before the signal (a much faster machine) must have ended complete."""
+    import select
+
+    from helpers import free_scenario_text
+
+    scenario = tmp_path / "free.yaml"
+    scenario.write_text(free_scenario_text())
+    out = tmp_path / "results"
+    proc, _ = spawn_wmm(["run", scenario, "--out", out, "--quiet"], cwd=tmp_path)
+    if not select.select([proc.stdout], [], [], 120.0)[0]:
+        proc.kill()
+        raise AssertionError(f"no verdict within 120 s: {proc.communicate()!r}")
+    first = proc.stdout.readline()
+    time.sleep(delay)
+    ended = proc.poll() is not None
+    if not ended:
+        proc.send_signal(signal.SIGINT)
+    rest, stderr = proc.communicate(timeout=120)
+    stdout = first + rest
+    if proc.returncode == 0:  # complete before the signal landed
+        assert stdout.startswith("success: ") and f"results in {out}" in stdout, stdout
+        assert (out / "summary.json").is_file()
+        return
+    assert not ended and proc.returncode == -signal.SIGINT, (proc.returncode, stdout, stderr)
+    assert stderr == "wmm: interrupted\n" and _verdict_alone(stdout), (stdout, stderr)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["free.yaml"]
 
 
 def test_in_process_main_returns_130(repo, tmp_path, monkeypatch):

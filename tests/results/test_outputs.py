@@ -225,6 +225,37 @@ def test_the_verdict_comes_before_the_files_and_where_they_are_after(
     assert "no space left on the device" in printed.err and not (tmp_path / "s").exists()
 
 
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full here")
+@pytest.mark.parametrize("unbuffered", ["", "1"])
+def test_a_stdout_that_takes_nothing_costs_no_results(tmp_path, unbuffered):
+    """stdout on /dev/full (every write fails: at the verdict's flush, or in its write
+    itself where Python's streams are unbuffered): the results are written all the same and
+    the successful run ends with 120, Python's own code for output it could not flush."""
+    import subprocess
+    import sys
+
+    from wmm.cli import EXIT_OUTPUT
+
+    scenario = tmp_path / "free.yaml"
+    scenario.write_text(free_scenario_text(extra="outputs: {plots: false}\n"))
+    out = tmp_path / "r"
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    if unbuffered:
+        env["PYTHONUNBUFFERED"] = unbuffered
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run(
+            [sys.executable, "-m", "wmm", "run", str(scenario), "--out", str(out), "--quiet"],
+            stdout=full,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+            timeout=300,
+        )
+    assert proc.returncode == EXIT_OUTPUT, proc.stderr
+    assert json.loads((out / "summary.json").read_text())["success"] is True
+    assert (out / "trajectory.csv").is_file() and proc.stderr == ""
+
+
 def test_litter_of_a_killed_run_is_removed_by_the_next(scenario, tmp_path):
     dead = 2**22 + 12345  # above the kernel's pid_max default: no such process
     for name in (f".r.tmp-{dead}-abc", f".r.old-{dead}-def"):

@@ -144,10 +144,16 @@ def _time_cli(out: str, env: dict[str, str] | None = None):
             text=True,
             env=None if env is None else {**os.environ, **env},
         )
-        first = child.stdout.readline()
-        verdict = time.perf_counter() - t0 if first else None
-        rest = child.stdout.read()
-        child.stdout.close()
+        try:
+            first = child.stdout.readline()
+            verdict = time.perf_counter() - t0 if first else None
+            rest = child.stdout.read()
+        except BaseException:  # a Ctrl-C of the bench: the child ends with it
+            child.kill()
+            child.wait()
+            raise
+        finally:
+            child.stdout.close()
         code = child.wait()
         wall = time.perf_counter() - t0
         c1 = resource.getrusage(resource.RUSAGE_CHILDREN)

@@ -156,8 +156,11 @@ class LimitGuard:
     def _kernel(self):
         """wmm-accel's kernel of the robot's kinematics (:func:`wmm.model.compiled.arm_kernel`)
         where it serves this process and has the guard's ``task_inverse`` (wmm-accel >=
-        0.4.0), else None: the Python path. The same numbers to round-off (Eigen's SVDs, not
+        0.4.0), and the inverse is damped (``sigma_threshold > 0``), else None: the Python
+        path. The same numbers to round-off (Eigen's SVDs, not
         LAPACK's; tests/planning/test_joint_guard.py)."""
+        if not self.sigma_threshold > 0.0:  # no damping: at an exact singularity Eigen's SVD
+            return None  # gives 0 and J^-1 infinite entries, LAPACK's round-off finite ones
         kernel = compiled.arm_kernel(self.robot)
         return kernel if kernel is not None and hasattr(kernel, "task_inverse") else None
 
