@@ -36,7 +36,7 @@ from pathlib import Path
 
 from ..model import Robot, compiled
 from .control import bare_step, tracking_start
-from .timing import BenchResult, time_call
+from .timing import BenchResult, python_path, time_call
 
 __all__ = ["PAPER_SCENARIO", "bench_end_to_end", "on_one_core", "stale_bytecode"]
 
@@ -78,23 +78,6 @@ def on_one_core():
                 os.sched_setaffinity(tid, cpus)
             except OSError:  # a thread that has ended meanwhile
                 pass
-
-
-@contextlib.contextmanager
-def _python_stages(on: bool):
-    """``WMM_COMPILED=0`` within the block when ``on`` (the Python stage evaluation)."""
-    if not on:
-        yield
-        return
-    before = os.environ.get(compiled.ENV)
-    os.environ[compiled.ENV] = "0"
-    try:
-        yield
-    finally:
-        if before is None:
-            del os.environ[compiled.ENV]
-        else:
-            os.environ[compiled.ENV] = before
 
 
 def stale_bytecode(root: Path | None = None) -> list[str]:
@@ -299,7 +282,7 @@ def _bench(robot: Robot, quick: bool, core: int | None) -> list[BenchResult]:
             s = dataclasses.replace(
                 sc, simulation=dataclasses.replace(sc.simulation, integrator=integrator)
             )
-            with _python_stages(python_stages):
+            with python_path(python_stages):
                 t0, p0 = time.perf_counter(), time.process_time()
                 outcome = run_scenario(s)
                 t1, p1 = time.perf_counter(), time.process_time()

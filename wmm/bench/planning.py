@@ -1,10 +1,15 @@
-"""Benchmarks of the planning layer: one planning step against the number of obstacles.
+"""Benchmarks of the planning layer: one planning step against the number of obstacles,
+and the route guide's joint guard.
 
 A planning step is one evaluation of the potential field at the planner's
 point (:meth:`~wmm.planning.PotentialField.evaluate` with ``X_plan``): the
 bodies placed and translated, the FCL query within rho_0, Eqs. (13)-(14) and
 their gradients. The fields are those of :mod:`wmm.bench.collision` (constant
 density), so only the broad phase sees the obstacle count grow.
+
+The guard (:class:`~wmm.planning.limits.LimitGuard`, robots without a null space) is
+timed with wmm-accel's kinematics against its Python path in alternating batches of the
+same calls (issue 13: it was a third of a generated scene's run).
 """
 
 from __future__ import annotations
@@ -12,11 +17,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..collision import RobotGeometry, Scene
-from ..model import Robot
-from ..params import PotentialParams
+from ..model import Robot, compiled
+from ..params import ControlParams, PlannerParams, PotentialParams
 from ..planning import PotentialField
+from ..planning.limits import LimitGuard
 from .collision import OBSTACLE_COUNTS, cylinder_field, field_half_width
-from .timing import BenchResult, time_call
+from .timing import BenchResult, python_path, time_call
 
 __all__ = ["bench_planning"]
 
@@ -57,4 +63,47 @@ def bench_planning(robot: Robot, quick: bool = False) -> list[BenchResult]:
                 note=f"{pairs:.1f} body-obstacle pairs within rho_0 = 1 m on average",
             )
         )
+    if robot.nv == 5:
+        rows.append(_guard_row(robot, quick))
     return rows
+
+
+def _guard_row(robot: Robot, quick: bool) -> BenchResult:
+    """One call of the route guide's joint guard with the default planner and control
+    parameters (the singularity damper on), compiled against the Python path."""
+    p, c = PlannerParams(), ControlParams()
+    guard = LimitGuard(
+        robot, p.limit_zone, p.limit_stop, p.limit_rate, c.sigma_threshold,
+        p.singular_zone if p.singularity_guard else None, p.singular_stop, p.singular_rate,
+        1.0 / p.rate,
+    )  # fmt: skip
+    rng = np.random.default_rng(2)
+    cases = []
+    for _ in range(20):
+        q = robot.random_configuration(rng, platform_box=1.0)
+        Z = robot.task_position(q) + rng.normal(scale=0.01, size=5)  # a planner's lead
+        cases.append((q, Z, rng.normal(scale=0.2, size=5)))
+
+    def batch():
+        for q, Z, u in cases:
+            guard(q, Z, u)
+
+    number, repeat = (5, 3) if quick else (25, 7)
+    if not hasattr(compiled.arm_kernel(robot), "task_inverse"):
+        t = time_call(batch, number, repeat) / len(cases)
+        why = compiled.status()[1] if not compiled.status()[0] else "wmm-accel < 0.4.0"
+        return BenchResult(
+            "planning", robot.name, "joint guard call (route guide), Python", t * 1e6, "us",
+            note=f"no compiled guard: {why}",
+        )  # fmt: skip
+    best_c = best_py = float("inf")
+    for _ in range(repeat):
+        best_c = min(best_c, time_call(batch, number, 1))
+        with python_path():
+            best_py = min(best_py, time_call(batch, number, 1))
+    t, tb = best_c / len(cases), best_py / len(cases)
+    return BenchResult(
+        "planning", robot.name, "joint guard call (route guide), compiled", t * 1e6, "us",
+        tb * 1e6, t / tb, "baseline: the same calls on the Python path (WMM_COMPILED=0), "
+        "alternating batches; 20 random configurations with a planner's lead and a command",
+    )  # fmt: skip
