@@ -18,9 +18,10 @@
 //   adaptive integrator.
 // * StageKernel.kinematics / repair: the genetic algorithm's per-candidate evaluations
 //   (wmm.redundancy.problem.PlacementProblem.kinematics, PlacementRepair._do).
-// * StageKernel.task_inverse (0.4.0): the route guide's joint guard's kinematics
-//   (wmm.planning.limits.LimitGuard._terms): the task position and the damped inverse of
-//   a square task Jacobian.
+// * StageKernel.task_inverse, guard_predict (0.4.0): the route guide's joint guard's
+//   kinematics (wmm.planning.limits.LimitGuard._terms, configuration_at): the task position
+//   and the damped inverse of a square task Jacobian, and the Newton steps to the
+//   configuration at the planner's point.
 // * StageKernel.element_poses: the collision elements' world poses
 //   (wmm.collision.RobotGeometry.element_poses).
 // * advance_filter: the planner's reference filter (wmm.planning.generator), bit for bit.
@@ -284,6 +285,51 @@ class StageKernel {
     }
     const Eigen::Matrix<double, TASK, 1> f = s.array() / (s.array().square() + lam2);
     Jinv = svd.matrixV() * f.asDiagonal() * svd.matrixU().transpose();
+  }
+
+  // LimitGuard.configuration_at: the configuration the robot will have at the planner's
+  // point Z (5,): from q with the arm at `first` (the first-order step, from X0 = X(q) and
+  // Jinv0 = J^-1(q) of task_inverse), up to `steps` Newton steps q += H(q) J^-1(q) (Z - X(q))
+  // (H: Eq. 6 for the platform, the identity for the arm), each kept only if it brings X(q)
+  // nearer (a step across a singularity can overshoot). Into q_hat (nq,), and X(q_hat),
+  // J^-1(q_hat) (task_inverse's) into X and Jinv.
+  void guard_predict(const VecRef& q, const VecRef& X0, const Eigen::Ref<const RowMat>& Jinv0,
+                     const VecRef& Z, const VecRef& first, double thr, int steps,
+                     Eigen::Ref<VectorXd> q_hat, Eigen::Ref<VectorXd> X, Eigen::Ref<RowMat> Jinv) {
+    if (nv_ != TASK) throw std::invalid_argument("guard_predict needs nv == 5 (a square J)");
+    if (q.size() != nq_ || X0.size() != TASK || Jinv0.rows() != TASK || Jinv0.cols() != TASK ||
+        Z.size() != TASK || first.size() != nq_ - 3 || q_hat.size() != nq_ || X.size() != TASK ||
+        Jinv.rows() != TASK || Jinv.cols() != TASK)
+      throw std::invalid_argument(
+          "guard_predict: q (nq,), X0 (5,), Jinv0 (5, 5), Z (5,), first (nq - 3,), q_hat (nq,), "
+          "X (5,), Jinv (5, 5)");
+    Eigen::Matrix<double, TASK, 1> v = Jinv0 * (Z - X0);
+    VectorXd qh = q;
+    move(qh, v);
+    qh.tail(nq_ - 3) = first;
+    using Inv = Eigen::Matrix<double, TASK, TASK, Eigen::RowMajor>;  // task_inverse's layout
+    Eigen::Matrix<double, TASK, 1> Xh;
+    Inv Ih;
+    task_inverse(qh, thr, Xh, Ih);
+    Eigen::Matrix<double, TASK, 1> residual = Z - Xh;
+    VectorXd trial(nq_);
+    Eigen::Matrix<double, TASK, 1> Xt;
+    Inv It;
+    for (int k = 0; k < steps; ++k) {
+      trial = qh;
+      v = Ih * residual;
+      move(trial, v);
+      task_inverse(trial, thr, Xt, It);
+      const Eigen::Matrix<double, TASK, 1> r_trial = Z - Xt;
+      if (!(r_trial.squaredNorm() < residual.squaredNorm())) break;  // across a singularity
+      qh = trial;
+      residual = r_trial;
+      Xh = Xt;
+      Ih = It;
+    }
+    q_hat = qh;
+    X = Xh;
+    Jinv = Ih;
   }
 
   // PlacementRepair._do on X (N, nq) in place: up to `iterations` damped Newton steps of
@@ -557,6 +603,18 @@ class StageKernel {
     cw_[0] = w[0];
     cw_[1] = w[1];
     terms_valid_ = true;
+  }
+
+  // q += H(q) v for v = [w_r, w_l, arm rates] (5,): Eq. (6) for the platform
+  // (wmm.model.drive.DifferentialDrive.platform_rates), the identity for the arm.
+  void move(VectorXd& q, const Eigen::Matrix<double, TASK, 1>& v) const {
+    const double u = R_ / 2.0 * (v[0] + v[1]);
+    const double om = R_ / (2.0 * b_) * (v[0] - v[1]);
+    const double c = std::cos(q[2]), s = std::sin(q[2]);
+    q[0] += u * c - d_ * om * s;
+    q[1] += u * s + d_ * om * c;
+    q[2] += om;
+    q.tail(nq_ - 3) += v.tail<TASK - 2>();
   }
 
   // The task rows of the end-effector's and the platform point's frame Jacobians
@@ -1008,6 +1066,7 @@ NB_MODULE(wmm_accel, m) {
       .def("kinematics", &StageKernel::kinematics)
       .def("repair", &StageKernel::repair)
       .def("task_inverse", &StageKernel::task_inverse)
+      .def("guard_predict", &StageKernel::guard_predict)
       .def("terms", &StageKernel::terms)
       .def("last_terms", &StageKernel::last_terms)
       .def("rate", &StageKernel::rate)

@@ -149,7 +149,7 @@ def test_the_manipulability_gradient_is_its_derivative(paper_robot, kernel_path)
         assert rest[1] < rest[0] / 50, rest
 
 
-def test_the_configuration_at_the_planners_point_reaches_it(paper_robot):
+def test_the_configuration_at_the_planners_point_reaches_it(paper_robot, kernel_path):
     """Newton's steps from the first-order joints: the task position of the predicted
     configuration is the planner's point to far better than the first-order step's."""
     robot, guard = paper_robot, _singular_guard(paper_robot)
@@ -228,11 +228,12 @@ def test_the_singularity_dampers_stop_must_be_inside_its_zone():
 
 
 def test_the_compiled_guard_is_the_python_guard(paper_robot, monkeypatch):
-    """wmm-accel's task_inverse and batched kinematics (issue 13) against the Python path, at
-    random configurations (a third of them beside the stretched arm; J^-1 damped at 24),
-    each with a planner's lead and a command: X, J^-1, the predicted joints, w and its
-    gradient the same to round-off, and the same command, flags and bounds. Undamped,
-    J^-1 J = I (the inverse of the Jacobian, not of another matrix)."""
+    """wmm-accel's task_inverse, guard_predict and batched kinematics (issue 13) against the
+    Python path, at random configurations (a third of them beside the stretched arm; J^-1
+    damped at 24), each with a planner's lead and a command: X, J^-1, the predicted joints,
+    the configuration after Newton's steps, w and its gradient the same to round-off, and the
+    same command, flags and bounds. Undamped, J^-1 J = I (the inverse of the Jacobian, not
+    of another matrix)."""
     from wmm.model import compiled
 
     if not _has_compiled_guard(paper_robot):
@@ -255,7 +256,11 @@ def test_the_compiled_guard_is_the_python_guard(paper_robot, monkeypatch):
         for q, Z, u in cases:
             guard._known.clear()
             X, inverse = guard._terms(q)
-            out.append((X, inverse, guard.manipulability_gradient(q), guard(q, Z, u)))
+            first = q[3:] + inverse[2:] @ (Z - X)
+            out.append(
+                (X, inverse, guard.manipulability_gradient(q), guard(q, Z, u),
+                 guard.configuration_at(q, Z, first))
+            )  # fmt: skip
         return out
 
     fast = apply()
@@ -277,5 +282,6 @@ def test_the_compiled_guard_is_the_python_guard(paper_robot, monkeypatch):
         np.testing.assert_allclose(ra.predicted, rb.predicted, rtol=0, atol=1e-10)
         np.testing.assert_allclose(ra.command, rb.command, rtol=0, atol=1e-9)
         held += ra.held
+        np.testing.assert_allclose(a[4], b[4], rtol=0, atol=1e-10)  # Newton's steps
     # Both branches and held commands compared (measured: 24 damped of 60, 20 held).
     assert 5 <= damped <= len(cases) - 5 and held >= 5, (damped, held)

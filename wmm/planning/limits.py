@@ -178,10 +178,24 @@ class LimitGuard:
         ``q += H(q) J^{-1} (Z_p - X(q))``, each kept only if it brings ``X(q)`` nearer
         (a long move across a singularity can overshoot). Near the stretched arm's
         singularity the manipulability is steep and curved, and the first-order joints
-        overestimate it."""
+        overestimate it. With wmm-accel's ``guard_predict`` (:meth:`_kernel`) the steps are
+        one compiled call, the same to round-off."""
         robot = self.robot
         q = robot.check_q(q)
         X, inverse = self._terms(q)
+        kernel = self._kernel()
+        if kernel is not None and hasattr(kernel, "guard_predict"):  # the steps in one call
+            q_hat, X_hat, inv_hat = np.empty(len(q)), np.empty(TASK_DIM), np.empty((5, 5))
+            first = np.asarray(first, dtype=float)
+            thr = self.sigma_threshold
+            kernel.guard_predict(
+                q, X, inverse, np.asarray(Z_p, dtype=float), first, thr, self.NEWTON_STEPS,
+                q_hat, X_hat, inv_hat,
+            )  # fmt: skip
+            if len(self._known) >= 16:
+                self._known.clear()
+            self._known[(q_hat.tobytes(), thr)] = X_hat, inv_hat  # the caller's next ask
+            return q_hat
         q_hat = q + robot.velocity_map_unchecked(q) @ (inverse @ (Z_p - X))
         q_hat[3:] = first
         residual = Z_p - self._terms(q_hat)[0]
