@@ -606,7 +606,8 @@ class StageKernel {
   }
 
   // q += H(q) v for v = [w_r, w_l, arm rates] (5,): Eq. (6) for the platform
-  // (wmm.model.drive.DifferentialDrive.platform_rates), the identity for the arm.
+  // (wmm.model.drive.DifferentialDrive.platform_rates), the identity for the arm. Only for
+  // nv == 5 (three arm joints, nq == 6: guard_predict checks it before calling).
   void move(VectorXd& q, const Eigen::Matrix<double, TASK, 1>& v) const {
     const double u = R_ / 2.0 * (v[0] + v[1]);
     const double om = R_ / (2.0 * b_) * (v[0] - v[1]);

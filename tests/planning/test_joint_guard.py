@@ -285,3 +285,35 @@ def test_the_compiled_guard_is_the_python_guard(paper_robot, monkeypatch):
         np.testing.assert_allclose(a[4], b[4], rtol=0, atol=1e-10)  # Newton's steps
     # Both branches and held commands compared (measured: 24 damped of 60, 20 held).
     assert 5 <= damped <= len(cases) - 5 and held >= 5, (damped, held)
+
+
+@pytest.mark.parametrize(
+    "lead, taken",
+    [
+        ([0.015, 0.0, 0.0, -0.01, 0.0], 0),  # the first Newton step goes across: rejected
+        ([0.02, 0.0, 0.0, 0.0, 0.0], 1),  # the first taken, the second rejected
+    ],
+)
+def test_a_newton_step_that_overshoots_is_not_taken(paper_robot, kernel_path, lead, taken):
+    """Beside the stretched arm (theta_3 = -0.01) a step of the configuration's Newton
+    iteration can take X(q) farther from the planner's point: such a step is not taken, on
+    both paths (found with the review's grid of leads; the two paths agree to 1e-15 there).
+    The steps taken are counted by comparing the result with NEWTON_STEPS = 0, 1, 2."""
+    robot = paper_robot
+    guard = LimitGuard(robot, ZONE, STOP, RATE, 0.03, S_ZONE, S_STOP, S_RATE, PERIOD)
+    q = np.array([0.0, 0.0, 0.0, 0.0, -0.6, -0.01])
+    Z = robot.task_position(q) + np.array(lead)
+    X, inverse = guard._terms(q)
+    first = q[3:] + inverse[2:] @ (Z - X)
+    results = []
+    for steps in (0, 1, 2):
+        guard.NEWTON_STEPS = steps
+        guard._known.clear()
+        results.append(guard.configuration_at(q, Z, first))
+    assert np.array_equal(results[2], results[taken])  # no step after the rejected one
+    if taken:
+        assert not np.array_equal(results[1], results[0])
+    from wmm.errors import ConfigurationError
+
+    with pytest.raises(ConfigurationError, match="first"):
+        guard.configuration_at(q, Z, first[:1])  # a wrong shape is named, on both paths

@@ -49,6 +49,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..errors import ConfigurationError
 from ..model import compiled
 from ..model.measures import svd_measures
 from ..model.robot import Robot
@@ -182,16 +183,23 @@ class LimitGuard:
         one compiled call, the same to round-off."""
         robot = self.robot
         q = robot.check_q(q)
+        Z_p, first = np.asarray(Z_p, dtype=float), np.asarray(first, dtype=float)
+        if Z_p.shape != (TASK_DIM,) or first.shape != (robot.n_arm,):
+            raise ConfigurationError(
+                f"configuration_at: Z_p must be ({TASK_DIM},) and first ({robot.n_arm},), got "
+                f"{Z_p.shape} and {first.shape}"
+            )
+        if not (np.isfinite(Z_p).all() and np.isfinite(first).all()):
+            raise ConfigurationError(f"configuration_at: non-finite Z_p {Z_p} or first {first}")
         X, inverse = self._terms(q)
         kernel = self._kernel()
         if kernel is not None and hasattr(kernel, "guard_predict"):  # the steps in one call
-            q_hat, X_hat, inv_hat = np.empty(len(q)), np.empty(TASK_DIM), np.empty((5, 5))
-            first = np.asarray(first, dtype=float)
+            q_hat, X_hat = np.empty(len(q)), np.empty(TASK_DIM)
+            inv_hat = np.empty((TASK_DIM, TASK_DIM))
             thr = self.sigma_threshold
             kernel.guard_predict(
-                q, X, inverse, np.asarray(Z_p, dtype=float), first, thr, self.NEWTON_STEPS,
-                q_hat, X_hat, inv_hat,
-            )  # fmt: skip
+                q, X, inverse, Z_p, first, thr, self.NEWTON_STEPS, q_hat, X_hat, inv_hat
+            )
             if len(self._known) >= 16:
                 self._known.clear()
             self._known[(q_hat.tobytes(), thr)] = X_hat, inv_hat  # the caller's next ask
