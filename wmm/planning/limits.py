@@ -149,10 +149,15 @@ class LimitGuard:
                 thr = self.sigma_threshold
                 lam2 = thr * thr * max(0.0, 1.0 - (s[-1] / thr) ** 2) if s[-1] < thr else 0.0
                 known = X, (Vt.T * (s / (s * s + lam2))) @ U.T
-            if len(self._known) >= 16:  # a caller of configuration_at alone: kept small
-                self._known.clear()
-            self._known[key] = known
+            self._remember(key, known)
         return known
+
+    def _remember(self, key: tuple[bytes, float], terms: tuple[np.ndarray, np.ndarray]) -> None:
+        """Keep ``(X, J^{-1})`` of a configuration for the call at hand (``_known``; a caller
+        of configuration_at alone clears it at 16 entries)."""
+        if len(self._known) >= 16:
+            self._known.clear()
+        self._known[key] = terms
 
     def _kernel(self):
         """wmm-accel's kernel of the robot's kinematics (:func:`wmm.model.compiled.arm_kernel`)
@@ -200,9 +205,7 @@ class LimitGuard:
             kernel.guard_predict(
                 q, X, inverse, Z_p, first, thr, self.NEWTON_STEPS, q_hat, X_hat, inv_hat
             )
-            if len(self._known) >= 16:
-                self._known.clear()
-            self._known[(q_hat.tobytes(), thr)] = X_hat, inv_hat  # the caller's next ask
+            self._remember((q_hat.tobytes(), thr), (X_hat, inv_hat))  # the caller's next ask
             return q_hat
         q_hat = q + robot.velocity_map_unchecked(q) @ (inverse @ (Z_p - X))
         q_hat[3:] = first
