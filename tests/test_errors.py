@@ -77,7 +77,7 @@ def test_wheels_in_wrong_order(paper_robot):
 
 def test_end_effector_frame_not_in_model(paper_robot):
     with pytest.raises(
-        ModelError, match=r"end-effector frame 'hand' not found; frames are: .*'ee_link'"
+        ModelError, match=r"end-effector frame 'hand' not found; the likeliest are 'ee_link'"
     ):
         wmm.Robot.from_urdf(paper_robot.urdf.path, ee_frame="hand")
 
@@ -90,7 +90,7 @@ def test_zero_lookahead_is_refused(paper_robot):
 def test_tiago_without_ee_frame_suggests_the_arm_tip():
     with pytest.raises(
         ModelError,
-        match=r"no end-effector frame .* at the end of the longest joint chain are "
-        r"'arm_7_link', 'arm_tool_link', 'wrist_ft_link', 'wrist_ft_tool_link'; all links: 'base_footprint'",
+        match=r"no end-effector frame .* the likeliest are 'arm_tool_link', 'wrist_ft_tool_link', "
+        r"'arm_7_link', 'wrist_ft_link', 'arm_6_link'",
     ):
         wmm.Robot.from_urdf("example-robot-data:tiago_description/robots/tiago_no_hand.urdf")

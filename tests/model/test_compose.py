@@ -67,3 +67,63 @@ def test_bad_names_are_refused(tmp_path, repo):
     with pytest.raises(ModelError, match="clashes"):
         compose(base, base, tmp_path / "x.urdf", parent_link="base_link", prefix="")
     assert not (tmp_path / "x.urdf").exists()
+
+
+# ----------------------------------------------------------------- what loading refuses
+TIAGO_PRO = "example-robot-data:tiago_pro_description/robots/tiago_pro.urdf"
+
+
+@pytest.mark.parametrize(
+    "wheels", [None, ("wheel_front_right_joint", "wheel_front_left_joint")], ids=["found", "given"]
+)
+def test_a_four_wheel_base_is_not_a_differential_drive(wheels):
+    """TIAGo Pro's mecanum base: refused even when two of its wheels are named (the other two
+    would otherwise become arm joints)."""
+    with pytest.raises(ModelError, match=r"the platform has 4 wheels .*not a differential drive"):
+        wmm.Robot.from_urdf(TIAGO_PRO, wheels=wheels)
+
+
+def test_end_effector_found_by_a_unique_suffix(tmp_path, repo):
+    """A prefixed arm's tool frame is found by its unprefixed name, and without a name by
+    the usual names' suffix (the Kinova's ``j2s6s200_end_effector``)."""
+    kinova = compose(
+        repo / "urdf" / "wmm.urdf",
+        "example-robot-data:kinova_description/robots/kinova.urdf",
+        tmp_path / "kinova_on_wmm.urdf",
+        parent_link="base_link",
+        xyz=(0.1, 0.0, 0.25),
+        drop=("link_1",),
+        prefix="kin_",
+    )
+    assert wmm.Robot.from_urdf(kinova).ee_frame == "kin_j2s6s200_end_effector"
+    robot = wmm.Robot.from_urdf(kinova, ee_frame="j2s6s200_end_effector")
+    assert robot.ee_frame == "kin_j2s6s200_end_effector"
+
+
+def test_a_link_and_a_joint_of_one_name_is_the_link(tmp_path, repo):
+    """A fixed joint named like its child link: the name is the link's frame, not an
+    internal error from Pinocchio's lookup."""
+    text = (repo / "urdf" / "wmm.urdf").read_text(encoding="utf-8")
+    text = text.replace(
+        '<joint name="ee_joint" type="fixed">', '<joint name="ee_link" type="fixed">'
+    )
+    path = tmp_path / "same_name.urdf"
+    path.write_text(text, encoding="utf-8")
+    robot = wmm.Robot.from_urdf(path, ee_frame="ee_link")
+    frame = robot.model.frames[robot.ee_frame_id]
+    assert frame.name == "ee_link" and frame.type == pin.BODY
+
+
+def test_panda_candidates_rank_the_tcp_first_and_the_fingers_last(tmp_path, repo):
+    panda = compose(
+        repo / "urdf" / "wmm.urdf",
+        "example-robot-data:panda_description/urdf/panda.urdf",
+        tmp_path / "panda_on_wmm.urdf",
+        parent_link="base_link",
+        drop=("link_1",),
+        prefix="p_",
+    )
+    with pytest.raises(ModelError, match=r"the likeliest are 'p_panda_hand_tcp'") as info:
+        wmm.Robot.from_urdf(panda, ee_frame="flange")
+    likeliest = str(info.value).split("the likeliest are ")[1].split(";")[0]
+    assert "finger" not in likeliest.split(",")[0]

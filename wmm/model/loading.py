@@ -12,6 +12,7 @@ singular), and the end-effector frame. Every failure is a
 from __future__ import annotations
 
 import logging
+import re
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -22,7 +23,15 @@ from ..errors import ModelError, format_choices
 from .drive import DifferentialDrive
 from .urdf_info import UrdfInfo
 
-__all__ = ["DEFAULT_LOOKAHEAD", "MIN_OFFSET", "find_drive", "pick_ee_frame"]
+__all__ = [
+    "DEFAULT_LOOKAHEAD",
+    "EE_NAMES",
+    "MIN_OFFSET",
+    "find_drive",
+    "frame_id",
+    "pick_ee_frame",
+    "ranked_ee_candidates",
+]
 
 log = logging.getLogger(__name__)
 
@@ -53,17 +62,26 @@ def find_drive(
         J = pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED)
         return J[3:, model.joints[j].idx_v], data.oMi[j].translation.copy()
 
+    # Every wheel the platform carries: continuous 1-DOF joints on it with lateral axes.
+    candidates = []
+    for j in range(2, model.njoints):
+        if model.parents[j] != root or model.joints[j].nv != 1:
+            continue
+        if info.joint_type(model.names[j]) != "continuous":
+            continue
+        axis, _ = axis_and_centre(j)
+        if abs(axis[1]) >= _AXIS_TOL:
+            candidates.append(j)
+    if len(candidates) > 2:
+        # Four driven wheels (a mecanum or omni base, or a skid steer): Eqs. (5)-(6) do not
+        # describe it, and taking two of them would make the others arm joints.
+        raise ModelError(
+            f"{info.path}: the platform has {len(candidates)} wheels "
+            f"({format_choices(model.names[j] for j in candidates)}): not a differential "
+            "drive; wmm models two driven wheels on one axle with passive casters "
+            "(Eqs. 5-6); a holonomic (mecanum or omni) base is not supported"
+        )
     if wheels is None:
-        candidates = []
-        for j in range(2, model.njoints):
-            jm = model.joints[j]
-            if model.parents[j] != root or jm.nv != 1:
-                continue
-            if info.joint_type(model.names[j]) != "continuous":
-                continue
-            axis, _ = axis_and_centre(j)
-            if abs(axis[1]) >= _AXIS_TOL:
-                candidates.append(j)
         if len(candidates) != 2:
             raise ModelError(
                 f"{info.path}: expected two drive wheels (continuous joints on the platform "
@@ -155,25 +173,105 @@ def find_drive(
     )
 
 
+#: Frame names taken as the end-effector when none is named, in this order; then a unique
+#: frame whose name ends with ``_`` and one of them (an arm composed with a name prefix).
+EE_NAMES = ("ee_link", "ee", "end_effector", "tcp", "tool0")
+#: Words that make a frame a likely tool frame (ranked first among the candidates a message
+#: lists), a finger (ranked after the arm's links: a gripper's fingers move, its tool frame
+#: does not) or part of the platform (last).
+_TOOL_WORDS = {"tcp", "tool", "ee", "effector", "grasp", "flange"}
+_FINGER_WORDS = {"finger", "fingers", "jaw", "knuckle", "pad", "tip", "claw", "fingertip"}
+_PLATFORM_WORDS = {"wheel", "caster", "base", "platform", "footprint", "world"}
+
+
+def _words(name: str) -> set[str]:
+    return {w for w in re.split(r"[^a-z]+", name.lower()) if w}
+
+
+#: The frame types a name is looked up with, in this order: a name that is both a link's and
+#: a fixed joint's (an arm whose mount joint is named like its child link) is the link.
+_FRAME_TYPES = (pin.BODY, pin.OP_FRAME, pin.FIXED_JOINT, pin.JOINT, pin.SENSOR)
+
+
+def frame_id(model: pin.Model, name: str) -> int:
+    """The id of the frame ``name``: the link's where several frames have that name.
+
+    Raises:
+        ModelError: no frame has that name.
+    """
+    for kind in _FRAME_TYPES:
+        if model.existFrame(name, kind):
+            return int(model.getFrameId(name, kind))
+    raise ModelError(f"no frame named {name!r}")
+
+
+def ranked_ee_candidates(model: pin.Model) -> list[str]:
+    """Link and operational frames a user may mean as the end-effector, likeliest first:
+    tool and TCP frames, then the ends of the longest joint chains, fingers last."""
+    frames = [f for f in model.frames if f.type in (pin.BODY, pin.OP_FRAME)]
+    frames = [f for f in frames if not f.name.startswith("wmm_") and f.name != "universe"]
+    depth = {f.name: len(model.supports[f.parentJoint]) for f in frames}
+    deepest = max(depth.values(), default=0)
+
+    def rank(name: str) -> tuple[int, int, str]:
+        words = _words(name)
+        if words & _PLATFORM_WORDS:
+            group = 4
+        elif words & _FINGER_WORDS:
+            group = 3
+        elif words & _TOOL_WORDS:
+            group = 0
+        elif depth[name] == deepest:
+            group = 1
+        else:
+            group = 2
+        return group, -depth[name], name
+
+    return sorted(dict.fromkeys(depth), key=rank)
+
+
 def pick_ee_frame(model: pin.Model, ee_frame: str | None, path: Path) -> str:
-    names = [f.name for f in model.frames]
+    """The end-effector frame's name: ``ee_frame`` exactly, else the one frame whose name
+    ends with ``_<ee_frame>``; without a name, the first of :data:`EE_NAMES` there is
+    (exactly, else as a unique suffix).
+
+    Raises:
+        ModelError: no such frame, or several match a suffix; the message lists the
+            likeliest candidates first (tool frames first, fingers last).
+    """
+    names = list(dict.fromkeys(f.name for f in model.frames))
+    ranked = ranked_ee_candidates(model)
+
+    def by_suffix(name: str) -> list[str]:  # links and operational frames, not joints
+        return [n for n in ranked if n.endswith("_" + name)]
+
     if ee_frame is None:
-        for candidate in ("ee_link", "ee", "end_effector"):
-            if model.existFrame(candidate):
+        for candidate in EE_NAMES:
+            if candidate in names:
                 return candidate
-        bodies = [f for f in model.frames if f.type == pin.BODY]
-        # The likeliest: the links at the end of the longest chain of joints from the base.
-        depth = {f.name: len(model.supports[f.parentJoint]) for f in bodies}
-        deepest = max(depth.values(), default=0)
-        tips = [n for n, k in depth.items() if k == deepest]
+        for candidate in EE_NAMES:
+            found = by_suffix(candidate)
+            if len(found) == 1:
+                log.info("%s: end-effector frame %r (ends with %r)", path, found[0], candidate)
+                return found[0]
         raise ModelError(
-            f"{path}: no end-effector frame named 'ee_link', 'ee' or 'end_effector'; name one "
-            f"(ee_frame=, --ee, or robot.ee_frame in a scenario): at the end of the longest "
-            f"joint chain are {format_choices(tips)}; all links: "
-            f"{format_choices([f.name for f in bodies])}"
+            f"{path}: no end-effector frame named {', '.join(repr(n) for n in EE_NAMES)} (or "
+            "ending with one of them); name one (ee_frame=, --ee, or robot.ee_frame in a "
+            f"scenario); the likeliest are {format_choices(ranked[:8])}; all links and frames: "
+            f"{format_choices(ranked)}"
         )
-    if not model.existFrame(ee_frame):
+    if ee_frame in names:
+        return ee_frame
+    found = by_suffix(ee_frame)
+    if len(found) == 1:
+        log.info("%s: end-effector frame %r (ends with %r)", path, found[0], ee_frame)
+        return found[0]
+    if found:
         raise ModelError(
-            f"{path}: end-effector frame {ee_frame!r} not found; frames are: {format_choices(names, 200)}"
+            f"{path}: end-effector frame {ee_frame!r} is not a frame's name, and "
+            f"{len(found)} frames end with it: {format_choices(found)}; name one of them"
         )
-    return ee_frame
+    raise ModelError(
+        f"{path}: end-effector frame {ee_frame!r} not found; the likeliest are "
+        f"{format_choices(ranked[:8])}; frames are: {format_choices(names, 200)}"
+    )

@@ -34,7 +34,7 @@ import pinocchio as pin
 from ..errors import ConfigurationError, ModelError
 from ..resources import paper_urdf, resolve_robot_path
 from .drive import DifferentialDrive
-from .loading import DEFAULT_LOOKAHEAD, MIN_OFFSET, find_drive, pick_ee_frame
+from .loading import DEFAULT_LOOKAHEAD, MIN_OFFSET, find_drive, frame_id, pick_ee_frame
 from .urdf_check import captured_stderr, check_urdf_file
 from .urdf_info import UrdfInfo
 
@@ -152,7 +152,7 @@ class Robot:
         self.urdf = urdf
         self.name = name or model.name
         self.ee_frame = ee_frame
-        self.ee_frame_id = model.getFrameId(ee_frame)
+        self.ee_frame_id = frame_id(model, ee_frame)
 
         self._root = 1
         self._wheel_ids = (model.getJointId(drive.right_joint), model.getJointId(drive.left_joint))

@@ -148,9 +148,11 @@ class SceneView:
         self.links: dict[str, int] = {}
         for link in robot.urdf.link_names:
             if robot.urdf.shapes(link, collision=False):
-                if not robot.model.existFrame(link):  # pragma: no cover - URDF links are frames
+                if not robot.model.existFrame(
+                    link, pin.BODY
+                ):  # pragma: no cover - URDF links are frames
                     raise ViewerError(f"link {link!r} has visuals but no Pinocchio frame")
-                self.links[link] = robot.model.getFrameId(link)
+                self.links[link] = robot.model.getFrameId(link, pin.BODY)
         self._robot_handle = self.root["robot"]
         self._link_handles = {link: self._robot_handle[link] for link in self.links}
 
