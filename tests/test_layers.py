@@ -33,6 +33,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "wmm"
 #:   collision   the robot's collision geometry is built from the model;
 #:   task        the task types exchanged by reference sources, controllers and simulators
 #:               (a controller reads the model's TaskTerms);
+#:   check       a robot's checks before it runs (``wmm check``: model and self-collision);
 #:   control, planning, redundancy, baselines
 #:               each uses the model (planning and the baselines also collision) and the
 #:               task types, none another: the planner takes the GA as a callable, the
@@ -55,7 +56,7 @@ LAYERS: list[set[str]] = [
     {"params", "resources", "signals", "meshes", "progress", "atomic", "logrelay", "wmm"},
     {"model"},
     {"collision"},
-    {"task"},
+    {"task", "check"},
     {"control", "planning", "redundancy", "baselines"},
     {"sim"},
     {"scenario"},

@@ -180,7 +180,9 @@ EE_NAMES = ("ee_link", "ee", "end_effector", "tcp", "tool0")
 #: lists), a finger (ranked after the arm's links: a gripper's fingers move, its tool frame
 #: does not) or part of the platform (last).
 _TOOL_WORDS = {"tcp", "tool", "ee", "effector", "grasp", "flange"}
-_FINGER_WORDS = {"finger", "fingers", "jaw", "knuckle", "pad", "tip", "claw", "fingertip"}
+_FINGER_WORDS = {"pad", "tip"}
+#: ... and parts of words that make a frame a finger (``leftfinger``, ``jaw``).
+_FINGER_PARTS = ("finger", "jaw", "knuckle", "claw")
 _PLATFORM_WORDS = {"wheel", "caster", "base", "platform", "footprint", "world"}
 
 
@@ -217,7 +219,7 @@ def ranked_ee_candidates(model: pin.Model) -> list[str]:
         words = _words(name)
         if words & _PLATFORM_WORDS:
             group = 4
-        elif words & _FINGER_WORDS:
+        elif words & _FINGER_WORDS or any(p in name.lower() for p in _FINGER_PARTS):
             group = 3
         elif words & _TOOL_WORDS:
             group = 0
