@@ -28,8 +28,8 @@ import math
 import numbers
 import os
 import re
-from collections.abc import Callable, Sequence
-from typing import Annotated, Any, Literal
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Annotated, Any, Literal, TypeVar
 
 import annotated_types as at
 import numpy as np
@@ -38,6 +38,17 @@ from pydantic import BeforeValidator, ConfigDict, PlainValidator, ValidationInfo
 from pydantic_core import PydanticCustomError
 
 from .errors import WmmError
+
+if TYPE_CHECKING:
+    # typing has it from Python 3.11; the checker reads typing_extensions' stub
+    from typing_extensions import dataclass_transform
+else:
+
+    def dataclass_transform(**_: Any) -> Callable[[Any], Any]:
+        """Nothing at run time: it only tells a type checker that the decorated factory
+        makes dataclasses (PEP 681)."""
+        return lambda f: f
+
 
 __all__ = [
     "MAX_ANGLE",
@@ -100,7 +111,7 @@ def clip(text: str) -> str:
     return f"{text[: MAX_ECHO - 20]}... ({len(text)} characters)"
 
 
-def _number_text(value: float | int) -> str:
+def _number_text(value: numbers.Real | float) -> str:
     if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
         value = int(value)
         if value.bit_length() > 64:  # str() of 10**5000 raises; nobody reads 400 digits
@@ -266,7 +277,7 @@ def choice(*values: str) -> Any:
             raise invalid(f"must be one of {listed}, got {got}")
         return value
 
-    return Annotated[Literal[values], BeforeValidator(check)]  # type: ignore[valid-type]
+    return Annotated[Literal[values], BeforeValidator(check)]
 
 
 def vector(
@@ -345,7 +356,7 @@ Angle = real(ge=-MAX_ANGLE, le=MAX_ANGLE, unit="rad")
 
 
 # ------------------------------------------------------------------ messages
-def error_message(error: dict) -> tuple[tuple, str]:
+def error_message(error: Mapping[str, Any]) -> tuple[tuple, str]:
     """``(loc, message)`` of one of pydantic's error dicts, in wmm's words.
 
     ``loc`` is the error's location with the field of a :class:`FieldError` appended
@@ -406,7 +417,8 @@ def docstring_fields(doc: str | None) -> tuple[str, dict[str, str]]:
         start = next(i for i, ln in enumerate(lines) if ln.strip() == "Attributes:")
     except StopIteration:
         return summary, fields
-    indent, names = None, []
+    indent: int | None = None
+    names: list[str] = []
     for ln in lines[start + 1 :]:
         if not ln.strip():
             if indent is not None:
@@ -450,12 +462,10 @@ def range_text(schema: dict) -> str:
         return "-"
     left = "[" if "minimum" in schema else "("
     right = "]" if "maximum" in schema else ")"
-    if lo is None and hi is None:
-        return "-"
+    if lo is None:
+        return "-" if hi is None else f"{'<=' if right == ']' else '<'} {_g(hi)}"
     if hi is None:
         return f"{'>=' if left == '[' else '>'} {_g(lo)}"
-    if lo is None:
-        return f"{'<=' if right == ']' else '<'} {_g(hi)}"
     return f"{left}{_g(lo)}, {_g(hi)}{right}"
 
 
@@ -465,7 +475,11 @@ _CONFIG = ConfigDict(
 )
 
 
-def validated_dataclass(error: type[WmmError], **options: Any) -> Callable[[type], type]:
+_Class = TypeVar("_Class", bound=type)
+
+
+@dataclass_transform(frozen_default=True)
+def validated_dataclass(error: type[WmmError], **options: Any) -> Callable[[_Class], _Class]:
     """Decorator: a frozen dataclass (pydantic's) whose construction validates its fields.
 
     Construction raises ``error("Class.field problem")`` for the first bad field (with
@@ -474,7 +488,7 @@ def validated_dataclass(error: type[WmmError], **options: Any) -> Callable[[type
     pydantic errors with their location instead.
     """
 
-    def decorate(cls: type) -> type:
+    def decorate(cls: _Class) -> _Class:
         cls = pydantic.dataclasses.dataclass(frozen=True, config=_CONFIG, **options)(cls)
         init = cls.__init__
 

@@ -18,7 +18,7 @@ import dataclasses
 import math
 import typing
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
 
 import annotated_types as at
 import pydantic
@@ -97,18 +97,25 @@ MAX_NAME = 100
 #: [characters] longest description, and link or joint name.
 MAX_DESCRIPTION, MAX_LINK_NAME = 10_000, 200
 
-Point2 = vector(Coordinate, 2, what="numbers")
-Point3 = vector(Coordinate, 3, what="numbers")
-Joints = vector(
-    real(ge=-MAX_ANGLE, le=MAX_ANGLE, unit="rad or m"), max_length=MAX_JOINTS, what="numbers"
-)
-LinkName = text(MAX_LINK_NAME)
-Name = text(
-    MAX_NAME,
-    r"[A-Za-z0-9._-]+",
-    "must be a plain file name (letters, digits, '.', '_', '-'): it names the results folder",
-    exclude=(".", ".."),
-)
+if TYPE_CHECKING:  # the values the validated types below give, for the type checker
+    Point2 = tuple[float, float]
+    Point3 = tuple[float, float, float]
+    Joints = tuple[float, ...]
+    LinkName = str
+    Name = str
+else:
+    Point2 = vector(Coordinate, 2, what="numbers")
+    Point3 = vector(Coordinate, 3, what="numbers")
+    Joints = vector(
+        real(ge=-MAX_ANGLE, le=MAX_ANGLE, unit="rad or m"), max_length=MAX_JOINTS, what="numbers"
+    )
+    LinkName = text(MAX_LINK_NAME)
+    Name = text(
+        MAX_NAME,
+        r"[A-Za-z0-9._-]+",
+        "must be a plain file name (letters, digits, '.', '_', '-'): it names the results folder",
+        exclude=(".", ".."),
+    )
 
 
 def _description(value: Any) -> str:
