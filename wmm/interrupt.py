@@ -14,6 +14,9 @@ from __future__ import annotations
 import signal
 import sys
 import threading
+from collections.abc import Callable
+from types import FrameType
+from typing import Any
 
 __all__ = ["EXIT_INTERRUPTED", "latch"]
 
@@ -46,15 +49,20 @@ class _InterruptLatch:
         self._raised = False
         self._armed = False
         self._process = False
-        self._previous_hook = None
+        self._previous_hook: Callable[[sys.UnraisableHookArgs], Any] | None = None
 
-    def _unraisable(self, report) -> None:
+    def _installed(self) -> bool:
+        """True when this latch is the SIGINT handler (a method, so that the identity test
+        does not narrow ``self`` to the type :func:`signal.getsignal` returns)."""
+        return signal.getsignal(signal.SIGINT) is self
+
+    def _unraisable(self, report: sys.UnraisableHookArgs) -> None:
         """``sys.unraisablehook`` while installed: a KeyboardInterrupt of ours is not news."""
         if isinstance(report.exc_value, KeyboardInterrupt) and self.interrupted:
             return
         (self._previous_hook or sys.__unraisablehook__)(report)
 
-    def __call__(self, signum, frame) -> None:
+    def __call__(self, signum: int, frame: FrameType | None) -> None:
         self.interrupted = True
         if self._armed and not self._raised:
             self._raised = True
@@ -68,7 +76,7 @@ class _InterruptLatch:
     def install(self, armed: bool = True) -> None:
         """Handle SIGINT here (main thread only; a handler someone else set is kept). Already
         installed, the state (a signal that came while the program was starting) is kept."""
-        if signal.getsignal(signal.SIGINT) is self:
+        if self._installed():
             if armed:
                 self.arm()
             return
@@ -118,10 +126,7 @@ class _InterruptLatch:
         """Give SIGINT back to Python's default handler (not in the program's own process)."""
         if self._process:
             return
-        if (
-            threading.current_thread() is threading.main_thread()
-            and signal.getsignal(signal.SIGINT) is self
-        ):
+        if threading.current_thread() is threading.main_thread() and self._installed():
             signal.signal(signal.SIGINT, signal.default_int_handler)
             if sys.unraisablehook == self._unraisable:
                 sys.unraisablehook = self._previous_hook or sys.__unraisablehook__
@@ -146,7 +151,7 @@ class _Deferred:
         if self._was_armed:
             self._latch.disarm()
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         if self._was_armed:
             self._latch.arm()
 
