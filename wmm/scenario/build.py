@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 import pinocchio as pin
@@ -132,16 +132,17 @@ def build(sc: Scenario) -> Built:
                 )
         q0 = np.concatenate([platform, arm])
     else:
+        ee = cast("tuple[float, float, float]", st.ee)  # StartSpec holds one of arm and ee
         seed = None if st.arm_seed is None else np.array(st.arm_seed)
         if seed is not None and seed.shape != (robot.n_arm,):
             raise sc.error(
                 "start.arm_seed", f"must have {robot.n_arm} entries ({names}), got {len(seed)}"
             )
-        ik = solve_arm_ik(robot, platform, np.array(st.ee), seed, tolerance=1e-6)
+        ik = solve_arm_ik(robot, platform, np.array(ee), seed, tolerance=1e-6)
         if not ik.success:
             raise sc.error(
                 "start.ee",
-                f"the arm cannot put the end-effector at {list(st.ee)} with the platform at {list(st.platform)}: "
+                f"the arm cannot put the end-effector at {list(ee)} with the platform at {list(st.platform)}: "
                 f"{ik.error:.3g} m short after {ik.iterations} inverse-kinematics steps",
             )
         q0 = ik.q

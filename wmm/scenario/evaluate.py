@@ -119,7 +119,7 @@ def summarise_run(
             f"{ground_contacts} samples with the arm in the ground (lowest point {ground.min():.3f} m)"
         )
     if late:
-        worst = max(late, key=lambda k: late[k].max_excess_after_transient)
+        worst = max(late, key=lambda k: late[k].max_excess_after_transient or 0.0)
         problems.append(
             f"{len(late)} joint(s) beyond their URDF limits after the start transient "
             f"({worst} by {late[worst].max_excess_after_transient:.3f} {late[worst].unit})"

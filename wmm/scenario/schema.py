@@ -18,11 +18,13 @@ import math
 import re
 import types
 import typing
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Union
 
 import pydantic
+from pydantic_core import ErrorDetails
 
 from ..collision import Obstacle
 from ..errors import ConfigurationError, ScenarioError
@@ -230,7 +232,7 @@ def _resolve(loc: tuple, root: Any = None) -> tuple[str, Any]:
 
 
 def _scenario_error(
-    error: dict, path: str | None, lines: dict[str, int], root: Any = None
+    error: Mapping[str, Any], path: str | None, lines: dict[str, int], root: Any = None
 ) -> ScenarioError:
     loc, message = error_message(error)
     kind = error["type"]
@@ -265,7 +267,9 @@ def _got(value: Any) -> str:
     return repr(value) if isinstance(value, str) and len(value) < 80 else describe(value)
 
 
-def _first_error(exc: pydantic.ValidationError, lines: dict[str, int], root: Any = None) -> dict:
+def _first_error(
+    exc: pydantic.ValidationError, lines: dict[str, int], root: Any = None
+) -> ErrorDetails:
     """The error the user reads first: the one earliest in the file (pydantic's order
     follows the model's fields)."""
     errors = exc.errors(include_url=False)
@@ -393,8 +397,9 @@ def obstacles_from_records(
     try:
         return tuple(adapter.validate_python(records, context=context(base_dir)))
     except pydantic.ValidationError as exc:
-        error = dict(exc.errors(include_url=False)[0])
-        error["loc"] = ("obstacles", *error["loc"])
+        first = exc.errors(include_url=False)[0]
+        error = dict(first)
+        error["loc"] = ("obstacles", *first["loc"])
         raise _scenario_error(error, source, {}) from None
 
 

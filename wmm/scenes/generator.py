@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -40,6 +40,9 @@ from ..planning.route import (
 from ..resources import paper_urdf, resolve_robot_path
 from ..scenario import check_scenario, parse_scenario
 from .layouts import KINDS, layout
+
+if TYPE_CHECKING:
+    from ..redundancy import RedundancyResult
 
 __all__ = ["ROBOTS", "GeneratorError", "RobotPreset", "SceneParams", "generate"]
 
@@ -287,8 +290,10 @@ def generate(
             try:
                 sc = parse_scenario(scene)
                 b, ga = check_scenario(sc)
+                # a generated scene gives no target.platform: the GA's placement is there
+                placement = cast("RedundancyResult", ga)
                 rp = RoutePlanner(b.robot, b.scene, RouteParams(preferred=sc.potential.rho_0))
-                route = rp.plan(b.q0[:2], ga.q_ga)
+                route = rp.plan(b.q0[:2], placement.q_ga)
             except (ScenarioError, PlanningError) as exc:
                 failures.append(f"attempt {attempt}: {exc}")
                 continue
