@@ -170,7 +170,9 @@ def compose_inset(
         raise ViewerError(f"cannot read a screenshot: {exc}") from exc
     w = max(1, round(base.width * scale))
     h = max(1, round(small.height * w / small.width))
-    small = ImageOps.expand(small.resize((w, h), Image.LANCZOS), border=border, fill=(60, 60, 60))
+    small = ImageOps.expand(
+        small.resize((w, h), Image.Resampling.LANCZOS), border=border, fill=(60, 60, 60)
+    )
     x = margin if corner.endswith("left") else base.width - small.width - margin
     y = margin if corner.startswith("top") else base.height - small.height - margin
     base.paste(small, (x, y))

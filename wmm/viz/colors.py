@@ -9,6 +9,8 @@ that each reads on the light background.
 
 from __future__ import annotations
 
+from typing import Any
+
 import meshcat.geometry as mg
 
 from ..errors import ViewerError
@@ -61,16 +63,19 @@ BACKGROUND_TOP: tuple[float, float, float] = (1.0, 1.0, 1.0)
 BACKGROUND_BOTTOM: tuple[float, float, float] = (0.86, 0.88, 0.90)
 
 
-def _check(rgba: object) -> RGBA:
+def _check(rgba: Any) -> RGBA:
+    """``rgba`` (anything a caller passed: what is not a colour raises) as an RGBA tuple."""
+    values: tuple[float, ...]
     try:
-        values = tuple(float(c) for c in rgba)  # type: ignore[union-attr]
+        values = tuple(float(c) for c in rgba)
     except (TypeError, ValueError):
         values = ()
     if len(values) == 3:
         values = (*values, 1.0)
     if len(values) != 4 or not all(0.0 <= c <= 1.0 for c in values):
         raise ViewerError(f"a colour must be (r, g, b) or (r, g, b, a) in [0, 1], got {rgba!r}")
-    return values  # type: ignore[return-value]
+    r, g, b, a = values
+    return (r, g, b, a)
 
 
 def to_hex(rgba: object) -> int:

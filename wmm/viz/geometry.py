@@ -25,6 +25,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import meshcat.geometry as mg
 import numpy as np
@@ -106,7 +107,7 @@ def _yaw(yaw: float) -> np.ndarray:
 
 def _mesh_rgba(mesh) -> colors.RGBA | None:
     """The mesh's own colour: its material's (Collada, OBJ) or its face/vertex colours'."""
-    visual = getattr(mesh, "visual", None)
+    visual: Any = getattr(mesh, "visual", None)  # trimesh's visuals: one class per format
     kind = getattr(visual, "kind", None)  # None: trimesh's default grey, no colour defined
     try:
         if kind == "texture":

@@ -39,6 +39,7 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import IO, cast
 
 from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
@@ -215,9 +216,9 @@ def start_server(
         ViewerError: the server exited (a port in use, a missing package) or
             did not start within ``timeout``; the message has its last log lines.
     """
-    for name, value in (("port", port), ("zmq_port", zmq_port)):
-        if value is not None and not (isinstance(value, int) and 0 < value < 65536):
-            raise ViewerError(f"{name} must be an integer in 1..65535, got {value!r}")
+    for name, number in (("port", port), ("zmq_port", zmq_port)):
+        if number is not None and not (isinstance(number, int) and 0 < number < 65536):
+            raise ViewerError(f"{name} must be an integer in 1..65535, got {number!r}")
     _remove_stale_logs()
     fd, log_name = tempfile.mkstemp(prefix=f"{_LOG_PREFIX}{os.getpid()}-", suffix=".log")
     log_path = Path(log_name)
@@ -240,6 +241,7 @@ def start_server(
         raise ViewerError(f"cannot start the meshcat server ({' '.join(cmd)}): {exc}") from exc
     finally:
         os.close(fd)  # the child has its own copy
+    stdout = cast(IO[bytes], proc.stdout)  # stdout=subprocess.PIPE: a pipe, never None
     urls: dict[str, str] = {}
     deadline = time.monotonic() + timeout
     buffer = b""
@@ -247,10 +249,10 @@ def start_server(
         left = deadline - time.monotonic()
         if left <= 0 or proc.poll() is not None:
             break
-        ready, _, _ = select.select([proc.stdout], [], [], min(left, 0.2))
+        ready, _, _ = select.select([stdout], [], [], min(left, 0.2))
         if not ready:
             continue
-        chunk = os.read(proc.stdout.fileno(), 4096)
+        chunk = os.read(stdout.fileno(), 4096)
         if not chunk:
             proc.wait(timeout=max(left, 0.1))
             break
