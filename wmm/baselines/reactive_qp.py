@@ -45,13 +45,13 @@ import logging
 import math
 import time
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 import pinocchio as pin
 import qpsolvers
 
-from ..collision import RobotGeometry, Scene, ground_bodies, ground_distances
+from ..collision import ConvexHull, RobotGeometry, Scene, ground_bodies, ground_distances
 from ..errors import ControlError
 from ..model.kernel import RobotKernel, TaskTerms
 from ..model.lapack import lapack
@@ -68,7 +68,7 @@ log = logging.getLogger(__name__)
 
 #: qpsolvers arguments per backend: proxqp's default tolerance (1e-5) is loosened to nothing
 #: here, so that both backends give the same solution to 1e-6 (a test says so).
-_BACKEND_OPTIONS = {
+_BACKEND_OPTIONS: dict[str, dict[str, Any]] = {
     "quadprog": {"solver": "quadprog"},
     "proxqp": {"solver": "proxqp", "eps_abs": 1e-9, "eps_rel": 0.0},
 }
@@ -109,7 +109,8 @@ def _body_radius(geometry: RobotGeometry, body: int) -> float:
         elif e.kind == "box":
             r = float(np.linalg.norm(o)) + 0.5 * float(np.linalg.norm(e.size))
         else:  # convex hull: its vertices placed in the link frame
-            r = float(np.linalg.norm(np.asarray(e.hull.vertices) @ R.T + o, axis=1).max())
+            hull = cast(ConvexHull, e.hull)  # RobotGeometry sets it on every "convex" element
+            r = float(np.linalg.norm(np.asarray(hull.vertices) @ R.T + o, axis=1).max())
         out = max(out, r)
     return out
 
@@ -405,7 +406,7 @@ class ReactiveQPController:
             [
                 ez
                 @ point_jacobian(
-                    self.model, self.data, self._ground_frames[b], low.point[b], self._H
+                    self.model, self.data, self._ground_frames[int(b)], low.point[b], self._H
                 )
                 for b in near
             ]
@@ -439,7 +440,7 @@ class ReactiveQPController:
                 f"the QP backend {self.qp_params.backend!r} failed at q = {np.round(q, 4).tolist()}: {exc}"
             ) from exc
         t2 = time.perf_counter()
-        found = bool(result.found) and result.x is not None and np.all(np.isfinite(result.x))
+        found = bool(result.found) and result.x is not None and bool(np.all(np.isfinite(result.x)))
         x = np.asarray(result.x, dtype=float) if found else np.zeros(self.nv + 3)
         st = self.stats
         st.solves += 1

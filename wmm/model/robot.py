@@ -270,7 +270,9 @@ class Robot:
         """
         urdf_path = paper_urdf() if path is None else resolve_robot_path(path)
         check_urdf_file(urdf_path)
-        info = UrdfInfo.load(urdf_path, package_dirs=package_dirs)
+        dirs = None if package_dirs is None else tuple(package_dirs)
+        info = UrdfInfo.load(urdf_path, package_dirs=dirs)
+        error: RuntimeError | ValueError | None
         with captured_stderr() as printed:  # urdfdom prints its complaints on fd 2
             try:
                 model = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelPlanar(), "root_joint")
