@@ -262,18 +262,21 @@ def test_cdf_plots_are_the_same_bytes_each_time():
     )
     assert sorted(first) == ["cdf_min_manipulability_after_transient.png", "cdf_time_to_goal_s.png"]
     assert first == again
+    # a measure no run has still gives its (empty) figure
+    assert set(paired.cdf_plots(rows, ["ee_path_m"], ["a"])) == {"cdf_ee_path_m.png"}
     for png in first.values():
         assert png.startswith(b"\x89PNG\r\n\x1a\n")
         assert b"Software" not in png and b"matplotlib" not in png.lower()
 
 
 def test_markdown_numbers_to_three_digits_and_p_values():
-    assert [paired._num(x) for x in (0.0012345, 96.0, 0.17, 1552.4, -2.48e-5, math.nan)] == [
+    assert [paired._num(x) for x in (0.0012345, 96.0, 0.17, 1552.4, -2.48e-5, 0.0, math.nan)] == [
         "0.00123",
         "96.0",
         "0.170",
         "1,550",
         "-2.48e-05",
+        "0",
         "n/a",
     ]
     assert [paired._p(p) for p in (2.3e-5, 0.0386, math.nan)] == ["2.3e-05", "3.9e-02", "n/a"]
@@ -317,3 +320,7 @@ def test_the_benchmark_rows():
     cells = {len(line.split(" | ")) for line in header}
     assert len(cells) == 1  # every row has the header's number of cells
     assert "| `route-ga` | 250 | 250 | 100 % | 98.5 to 100 % |" in paired.markdown_success(table)
+    # the unpaired quantiles are numpy's of each method's column
+    (q,) = paired.quantile_table(rows, ["min_manipulability_after_transient"], ["qp"], q=(0.1,))
+    column = [float(r["min_manipulability_after_transient"]) for r in rows if r["method"] == "qp"]
+    assert q.runs == 250 and q.quantiles == ((0.1, float(np.quantile(column, 0.1))),)

@@ -650,6 +650,8 @@ def _num(x: float) -> str:
     """3 significant digits; n/a for nan; thousands without an exponent."""
     if not math.isfinite(x):
         return "n/a"
+    if x == 0:
+        return "0"
     r = float(f"{x:.3g}")
     if abs(r) >= 1000:
         return f"{r:,.0f}"
@@ -748,7 +750,7 @@ def markdown_quantiles(table: Sequence[QuantileRow]) -> list[str]:
     """The lines of a Markdown table of :func:`quantile_table`'s result."""
     qs = [q for q, _ in table[0].quantiles] if table else []
     lines = [
-        "| measure | method | runs | " + " | ".join(f"{_num(100 * q)} %" for q in qs) + " |",
+        "| measure | method | runs | " + " | ".join(f"{100 * q:g} %" for q in qs) + " |",
         "|" + " --- |" * (3 + len(qs)),
     ]
     for r in table:
