@@ -1,31 +1,185 @@
-"""The Python examples in the README and the docs run as written (mink's test_docs habit)."""
+"""Every code block of README.md and docs/ runs, and what it prints is what the page says
+(mink's test_docs habit); docs/results.md is what docs/make_results.py makes of the data.
+
+The conventions a page follows:
+
+* ```python: run. The blocks of one page run in order in one namespace, in a fresh
+  folder that holds links to the repository's scenarios/, urdf/, examples/ and
+  benchmarks/. A comment ``# -> text`` (after a statement or on a line of its own)
+  is a line the block prints: the block's standard output must be exactly those lines.
+* ```bash: each command is checked, not run: a ``wmm`` command must parse with wmm's
+  own argument parser, a ``python3 -m MODULE`` must name an importable module, a
+  ``python3 FILE`` an existing file; any other program must be on the PATH.
+* ```yaml: parsed (safe YAML); docs/scenarios.md's own tests validate its scenarios.
+* ```text, or a fence without a language: shown, not run (output, a synopsis, a table).
+* ``<!-- docs-test: skip (why) -->`` on the line before a fence: not run, for the
+  reason given (a browser, a display, a long run).
+"""
 
 from __future__ import annotations
 
+import contextlib
+import importlib.util
+import io
+import os
 import re
+import shlex
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+import yaml
 
 REPO = Path(__file__).resolve().parent.parent
-#: Pages whose ```python blocks are complete programs (docs/viewer.md's need a simulation).
-PAGES = [
-    "README.md",
-    "docs/model.md",
-    "docs/planning.md",
-    "docs/redundancy.md",
-]  # collision.md: test_collision_docs.py
+PAGES = ["README.md", *sorted(str(p.relative_to(REPO)) for p in (REPO / "docs").rglob("*.md"))]
+LANGUAGES = {"python", "bash", "yaml", "text", ""}
+_FENCE = re.compile(r"^(?P<indent>[ \t]*)```(?P<lang>[\w-]*)[^\n]*\n(?P<body>.*?)^(?P=indent)```[ \t]*$", re.S | re.M)
+_SKIP = re.compile(r"<!--\s*docs-test:\s*skip\s*\((?P<why>[^)]+)\)\s*-->\s*$")
+_EXPECT = re.compile(r"#\s*->\s?(.*)$")
 
 
-def _blocks(page: str) -> list[str]:
-    return re.findall(r"```python\n(.*?)```", (REPO / page).read_text(), re.S)
+@dataclass(frozen=True)
+class Block:
+    page: str
+    line: int
+    lang: str
+    code: str
+    skip: str | None
+
+
+def blocks(page: str) -> list[Block]:
+    text = (REPO / page).read_text(encoding="utf-8")
+    out = []
+    for m in _FENCE.finditer(text):
+        line = text.count("\n", 0, m.start()) + 1
+        before = text[: m.start()].rstrip("\n").rsplit("\n", 1)[-1]
+        skip = _SKIP.search(before)
+        body = "\n".join(
+            ln[len(m.group("indent")) :] if ln.startswith(m.group("indent")) else ln
+            for ln in m.group("body").splitlines()
+        )
+        out.append(Block(page, line, m.group("lang"), body, skip.group("why") if skip else None))
+    return out
+
+
+def _workdir(tmp_path: Path) -> Path:
+    for name in ("scenarios", "urdf", "examples", "benchmarks"):
+        (tmp_path / name).symlink_to(REPO / name, target_is_directory=True)
+    return tmp_path
+
+
+def expected_output(code: str) -> list[str]:
+    return [m.group(1).rstrip() for m in map(_EXPECT.search, code.splitlines()) if m]
 
 
 @pytest.mark.parametrize("page", PAGES)
-def test_python_examples_run(page, tmp_path, monkeypatch):
-    blocks = _blocks(page)
-    assert blocks, f"{page} has no python example"
-    monkeypatch.chdir(tmp_path)
-    namespace: dict = {}
-    for code in blocks:  # blocks of one page may build on each other
-        exec(compile(code, f"{page} (example)", "exec"), namespace)
+def test_blocks_are_labelled(page):
+    for b in blocks(page):
+        assert b.lang in LANGUAGES, f"{page}:{b.line}: ```{b.lang} is none of {sorted(LANGUAGES)}"
+        if b.lang in ("text", ""):
+            assert not re.search(r"^(import |from \S+ import |>>> )", b.code, re.M), (
+                f"{page}:{b.line}: Python in a block that is not run: label it ```python"
+            )
+
+
+@pytest.mark.parametrize("page", [p for p in PAGES if any(b.lang == "python" for b in blocks(p))])
+def test_python_blocks_run_and_print_what_the_page_says(page, tmp_path, monkeypatch):
+    monkeypatch.chdir(_workdir(tmp_path))
+    namespace: dict = {"__name__": "__docs__"}
+    for b in blocks(page):
+        if b.lang != "python" or b.skip:
+            continue
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            exec(compile(b.code, f"{page}:{b.line}", "exec"), namespace)
+        printed = [line.rstrip() for line in out.getvalue().splitlines()]
+        assert printed == expected_output(b.code), f"{page}:{b.line} printed:\n{out.getvalue()}"
+
+
+def _commands(code: str) -> list[list[str]]:
+    joined = re.sub(r"\\\n\s*", " ", code)
+    cmds = []
+    for line in joined.splitlines():
+        line = line.split(" #", 1)[0].strip()
+        if not line or line.startswith("#"):
+            continue
+        for part in re.split(r"\s*(?:&&|\|\||;|\|)\s*", line):
+            if part:
+                cmds.append(shlex.split(part))
+    return cmds
+
+
+def _check_command(argv: list[str], where: str) -> None:
+    from wmm.cli import build_parser
+
+    prog, args = argv[0], argv[1:]
+    if prog == "wmm":
+        try:
+            with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()) as err:
+                build_parser().parse_args(args)
+        except SystemExit as exc:
+            assert exc.code in (0, None), f"{where}: `wmm {shlex.join(args)}` does not parse: {err.getvalue()}"
+    elif prog in ("python", "python3"):
+        if args[:1] == ["-m"]:
+            assert importlib.util.find_spec(args[1]) is not None, f"{where}: no module {args[1]}"
+        else:
+            assert (REPO / args[0]).is_file(), f"{where}: no file {args[0]}"
+    elif prog == "pip":
+        assert importlib.util.find_spec("pip") is not None
+    else:
+        assert shutil.which(prog), f"{where}: `{prog}` is not a program on the PATH"
+
+
+@pytest.mark.parametrize("page", [p for p in PAGES if any(b.lang == "bash" for b in blocks(p))])
+def test_shell_commands_exist(page):
+    for b in blocks(page):
+        if b.lang == "bash" and not b.skip:
+            for argv in _commands(b.code):
+                _check_command(argv, f"{page}:{b.line}")
+
+
+@pytest.mark.parametrize("page", [p for p in PAGES if any(b.lang == "yaml" for b in blocks(p))])
+def test_yaml_blocks_parse(page):
+    for b in blocks(page):
+        if b.lang == "yaml" and not b.skip:
+            yaml.safe_load(b.code)  # raises on a block that is not YAML
+
+
+def test_the_convention_is_tested():
+    assert expected_output("print(1)  # -> 1\n# -> two\nx = 3") == ["1", "two"]
+    assert _commands("wmm run a.yaml --out b  # c\nx && y \\\n  --z") == [
+        ["wmm", "run", "a.yaml", "--out", "b"],
+        ["x"],
+        ["y", "--z"],
+    ]
+    with pytest.raises(AssertionError, match="does not parse"):
+        _check_command(["wmm", "run", "--no-such-flag", "x.yaml"], "here")
+
+
+def test_results_page_is_what_the_data_give(tmp_path):
+    """docs/results.md is the output of docs/make_results.py on docs/data/*.csv."""
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.run(
+        [sys.executable, str(REPO / "docs" / "make_results.py"), "--check"],
+        capture_output=True, text=True, env=env, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    spec = importlib.util.spec_from_file_location("make_results", REPO / "docs" / "make_results.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    _, plots = module.render()
+    committed = {p.name for p in (REPO / "docs" / "img" / "results").glob("*.png")}
+    assert set(plots) == committed, "run python docs/make_results.py"
+    assert all(png[:8] == b"\x89PNG\r\n\x1a\n" for png in plots.values())
+
+
+def test_every_page_is_in_the_site():
+    """mkdocs.yml's nav lists every page of docs/ (mkdocs build --strict refuses links
+    to pages it does not build)."""
+    nav = (REPO / "mkdocs.yml").read_text(encoding="utf-8")
+    for page in PAGES:
+        if page.startswith("docs/"):
+            assert page.removeprefix("docs/") in nav, f"{page} is not in mkdocs.yml's nav"
