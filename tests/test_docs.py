@@ -183,3 +183,17 @@ def test_every_page_is_in_the_site():
     for page in PAGES:
         if page.startswith("docs/"):
             assert page.removeprefix("docs/") in nav, f"{page} is not in mkdocs.yml's nav"
+
+
+def test_docstrings_become_markdown_for_the_api_reference():
+    """docs/griffe_rst.py: the docstrings' RST roles, math and code blocks in Markdown."""
+    spec = importlib.util.spec_from_file_location("griffe_rst", REPO / "docs" / "griffe_rst.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    text = module.rst_to_markdown(
+        "See :func:`~wmm.scenario.build` and :class:`Scene`, :math:`x^2`.\n\n"
+        ".. math::\n\n    U = x^2\n\nThen\n\n.. code-block:: yaml\n\n    a: 1\n"
+    )
+    assert text.splitlines()[0] == "See `build` and `Scene`, $x^2$."
+    assert "$$\nU = x^2\n$$" in text
+    assert "```yaml\na: 1\n```" in text
