@@ -29,7 +29,9 @@ def _role(match: re.Match) -> str:
 def _indented(lines: list[str], i: int, indent: str) -> tuple[list[str], int]:
     """The block indented deeper than ``indent`` from line ``i``, dedented; the next line."""
     block: list[str] = []
-    while i < len(lines) and (not lines[i].strip() or len(lines[i]) - len(lines[i].lstrip()) > len(indent)):
+    while i < len(lines) and (
+        not lines[i].strip() or len(lines[i]) - len(lines[i].lstrip()) > len(indent)
+    ):
         block.append(lines[i])
         i += 1
     while block and not block[-1].strip():
@@ -52,7 +54,13 @@ def _code_blocks(text: str) -> str:
         body = [line for line in body if line.strip() or out]
         while body and not body[0].strip():
             body.pop(0)
-        out += ["", f"{indent}```{m.group(2)}", *(indent + line for line in body), f"{indent}```", ""]
+        out += [
+            "",
+            f"{indent}```{m.group(2)}",
+            *(indent + line for line in body),
+            f"{indent}```",
+            "",
+        ]
     return "\n".join(out)
 
 

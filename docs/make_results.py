@@ -122,7 +122,9 @@ def _robot_table(rows: list[dict], methods: list[str]) -> list[str]:
 
 
 def _causes_table(rows: list[dict], methods: list[str]) -> list[str]:
-    causes = [c for c, _ in Counter(r["cause"] for r in rows if r["success"] != "True").most_common()]
+    causes = [
+        c for c, _ in Counter(r["cause"] for r in rows if r["success"] != "True").most_common()
+    ]
     if not causes:
         return ["No run failed."]
     lines = ["| method | " + " | ".join(causes) + " |", "| --- |" + " --- |" * len(causes)]
@@ -312,14 +314,20 @@ def main(argv: list[str] | None = None) -> int:
     page = HERE / "results.md"
     if args.check:
         same = page.is_file() and page.read_text(encoding="utf-8") == text
-        print("docs/results.md is up to date" if same else "docs/results.md differs: run python docs/make_results.py")
+        print(
+            "docs/results.md is up to date"
+            if same
+            else "docs/results.md differs: run python docs/make_results.py"
+        )
         return 0 if same else 1
     page.write_text(text, encoding="utf-8")
     img = HERE / "img" / "results"
     img.mkdir(parents=True, exist_ok=True)
     for name, png in plots.items():
         (img / name).write_bytes(png)
-    print(f"wrote {page.relative_to(HERE.parent)} and {len(plots)} plots in {img.relative_to(HERE.parent)}")
+    print(
+        f"wrote {page.relative_to(HERE.parent)} and {len(plots)} plots in {img.relative_to(HERE.parent)}"
+    )
     return 0
 
 

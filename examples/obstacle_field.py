@@ -25,12 +25,20 @@ def obstacle_field(rng: np.random.Generator, count: int) -> list[dict]:
     obstacles: list[dict] = []
     while len(obstacles) < count:
         x, y = rng.uniform([2.0, -2.0], [6.0, 4.0])
-        if min(np.hypot(x - START[0], y - START[1]), np.hypot(x - TARGET_EE[0], y - TARGET_EE[1])) < 2.0:
+        if (
+            min(np.hypot(x - START[0], y - START[1]), np.hypot(x - TARGET_EE[0], y - TARGET_EE[1]))
+            < 2.0
+        ):
             continue
         if len(obstacles) % 2:
             size = rng.uniform(0.3, 0.8, 2)
             obstacles.append(
-                {"type": "box", "center": [x, y, 0.5], "size": [*size, 1.0], "yaw": rng.uniform(0, np.pi)}
+                {
+                    "type": "box",
+                    "center": [x, y, 0.5],
+                    "size": [*size, 1.0],
+                    "yaw": rng.uniform(0, np.pi),
+                }
             )
         else:
             obstacles.append({"type": "cylinder", "x": x, "y": y, "radius": rng.uniform(0.2, 0.5)})

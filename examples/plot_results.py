@@ -17,11 +17,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")  # files only, no window
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from wmm.results import read_trajectory_csv, save_outcome  # noqa: E402
-from wmm.scenario import load_scenario, run_scenario  # noqa: E402
+from wmm.results import read_trajectory_csv, save_outcome
+from wmm.scenario import load_scenario, run_scenario
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -29,7 +29,9 @@ REPO = Path(__file__).resolve().parent.parent
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("folder", nargs="?", help="a results folder of 'wmm run'")
-    parser.add_argument("--duration", type=float, default=20.0, help="without a folder: run this long [s]")
+    parser.add_argument(
+        "--duration", type=float, default=20.0, help="without a folder: run this long [s]"
+    )
     parser.add_argument("--out", default="results/plot_example", help="without a folder: save here")
     args = parser.parse_args(argv)
 

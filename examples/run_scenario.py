@@ -31,9 +31,13 @@ def main(argv: list[str] | None = None) -> int:
     s = outcome.summary
     print(f"{scenario.name}: {'success' if s.success else 'FAILED'}: {s.reason}")
     print(f"  end-effector error at the end: {1000 * s.final_ee_error_m:.1f} mm")
-    print(f"  smallest clearance to an obstacle: {s.min_clearance_m:.3f} m, collisions: {s.collisions}")
+    print(
+        f"  smallest clearance to an obstacle: {s.min_clearance_m:.3f} m, collisions: {s.collisions}"
+    )
     after = s.min_manipulability_after_transient
-    print(f"  smallest manipulability after the start transient: {after if after is None else round(after, 4)}")
+    print(
+        f"  smallest manipulability after the start transient: {after if after is None else round(after, 4)}"
+    )
     print(f"  GA calls: {s.ga_calls}; {s.sim_time_s:.2f} s simulated in {s.wall_time_s:.1f} s")
     if args.out:
         print(f"  results in {save_outcome(outcome, args.out)}")

@@ -36,7 +36,10 @@ import yaml
 REPO = Path(__file__).resolve().parent.parent
 PAGES = ["README.md", *sorted(str(p.relative_to(REPO)) for p in (REPO / "docs").rglob("*.md"))]
 LANGUAGES = {"python", "bash", "yaml", "text", ""}
-_FENCE = re.compile(r"^(?P<indent>[ \t]*)```(?P<lang>[\w-]*)[^\n]*\n(?P<body>.*?)^(?P=indent)```[ \t]*$", re.S | re.M)
+_FENCE = re.compile(
+    r"^(?P<indent>[ \t]*)```(?P<lang>[\w-]*)[^\n]*\n(?P<body>.*?)^(?P=indent)```[ \t]*$",
+    re.S | re.M,
+)
 _SKIP = re.compile(r"<!--\s*docs-test:\s*skip\s*\((?P<why>[^)]+)\)\s*-->\s*$")
 _EXPECT = re.compile(r"#\s*->\s?(.*)$")
 
@@ -118,10 +121,15 @@ def _check_command(argv: list[str], where: str) -> None:
     prog, args = argv[0], argv[1:]
     if prog == "wmm":
         try:
-            with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()) as err:
+            with (
+                contextlib.redirect_stdout(io.StringIO()),
+                contextlib.redirect_stderr(io.StringIO()) as err,
+            ):
                 build_parser().parse_args(args)
         except SystemExit as exc:
-            assert exc.code in (0, None), f"{where}: `wmm {shlex.join(args)}` does not parse: {err.getvalue()}"
+            assert exc.code in (0, None), (
+                f"{where}: `wmm {shlex.join(args)}` does not parse: {err.getvalue()}"
+            )
     elif prog in ("python", "python3"):
         if args[:1] == ["-m"]:
             assert importlib.util.find_spec(args[1]) is not None, f"{where}: no module {args[1]}"

@@ -61,9 +61,7 @@ def test_obstacle_field(tmp_path):
 
 
 def test_sweep(tmp_path):
-    out = _run(
-        "sweep.py", "--out", "sw", "--count", "2", "--duration", "2", cwd=tmp_path
-    )
+    out = _run("sweep.py", "--out", "sw", "--count", "2", "--duration", "2", cwd=tmp_path)
     assert out.splitlines()[0] == "4 runs"
     with (tmp_path / "sw" / "runs.csv").open() as f:
         rows = list(csv.DictReader(f))
@@ -75,7 +73,9 @@ def test_sweep(tmp_path):
     again = _run("sweep.py", "--out", "sw", "--count", "2", "--duration", "2", cwd=tmp_path)
     assert again.splitlines()[1:] == out.splitlines()[1:]
     # the rerun found the folder's runs and ran none of them again
-    assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "sw" / "runs").glob("*.json")} == written
+    assert {
+        p.name: p.stat().st_mtime_ns for p in (tmp_path / "sw" / "runs").glob("*.json")
+    } == written
 
 
 def test_plot_results(tmp_path):

@@ -32,7 +32,12 @@ def test_short_with_a_figure_and_no_history(repo):
     figures = re.findall(r"!\[[^]]+\]\(([^)]+)\)", readme)
     assert figures and all((repo / f).is_file() for f in figures)
     # no timings, run numbers, commit hashes or issue numbers: those are CHANGELOG's
-    for pattern in (r"\b\d+(\.\d+)? ?(min|s)\b.*\b(took|install)", r"\brun \d+\b", r"\b[0-9a-f]{7,40}\b", r"issue \d+"):
+    for pattern in (
+        r"\b\d+(\.\d+)? ?(min|s)\b.*\b(took|install)",
+        r"\brun \d+\b",
+        r"\b[0-9a-f]{7,40}\b",
+        r"issue \d+",
+    ):
         assert not re.search(pattern, readme, re.I), pattern
 
 
