@@ -205,3 +205,28 @@ def test_docstrings_become_markdown_for_the_api_reference():
     assert text.splitlines()[0] == "See `build` and `Scene`, $x^2$."
     assert "$$\nU = x^2\n$$" in text
     assert "```yaml\na: 1\n```" in text
+
+
+#: What a page of history would hold: issue and run numbers, commit hashes, dates. The
+#: history is in git and CHANGELOG.md; a page states what is true now.
+_HISTORY = re.compile(
+    r"\b[Ii]ssue \d+\b|\b[Rr]uns? \d+\b(?!\.\d)|(?<![.\w])(?=[0-9a-f]*[a-f])(?=[0-9a-f]*\d)[0-9a-f]{7,40}\b"
+    r"|\b20\d\d-[01]\d-[0-3]\d\b"
+)
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_pages_are_no_diary(page):
+    text = (REPO / page).read_text(encoding="utf-8")
+    found = [
+        f"{page}:{text.count(chr(10), 0, m.start()) + 1}: {m.group(0)!r}"
+        for m in _HISTORY.finditer(text)
+    ]
+    assert not found, "history on a page: " + "; ".join(found)
+
+
+def test_the_diary_pattern():
+    for history in ("issue 13", "run 17", "commit 6b77007", "on 2026-12-16"):
+        assert _HISTORY.search(history), history
+    for fact in ("4.29497e9", "run 1.9 m ahead", "seed 20261216", "250 runs"):
+        assert not _HISTORY.search(fact), fact
