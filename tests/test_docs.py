@@ -230,3 +230,23 @@ def test_the_diary_pattern():
         assert _HISTORY.search(history), history
     for fact in ("4.29497e9", "run 1.9 m ahead", "seed 20261216", "250 runs"):
         assert not _HISTORY.search(fact), fact
+
+
+def test_the_site_builds_with_warnings_as_errors(tmp_path):
+    """`mkdocs build --strict`: every page, link and docstring of the API reference
+    renders without a warning (a docstring that breaks Google style fails here)."""
+    if (
+        importlib.util.find_spec("mkdocs") is None
+        or importlib.util.find_spec("mkdocstrings") is None
+    ):
+        pytest.skip('mkdocs is not installed (pip install ".[docs]")')
+    proc = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**os.environ, "PYTHONPATH": str(REPO), "NO_MKDOCS_2_WARNING": "1"},
+    )
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    assert (tmp_path / "site" / "api" / "scenario" / "index.html").is_file()
