@@ -250,3 +250,22 @@ def test_the_site_builds_with_warnings_as_errors(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr[-4000:]
     assert (tmp_path / "site" / "api" / "scenario" / "index.html").is_file()
+
+
+_PATH = re.compile(
+    r"(?<![\w/.-])((?:tests|wmm|benchmarks|scenarios|examples|urdf|docs)/[\w./-]+"
+    r"\.(?:py|yaml|urdf|md|csv|json))"
+)
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_files_and_tests_a_page_names_exist(page):
+    """A path of this repository or a test's name that a page cites is there (HTML
+    comments, notes for the page's editors, aside)."""
+    text = re.sub(r"<!--.*?-->", "", (REPO / page).read_text(encoding="utf-8"), flags=re.S)
+    missing = [p for p in _PATH.findall(text) if not (REPO / p).exists()]
+    defined = set()  # test functions and test modules
+    for path in (REPO / "tests").rglob("*.py"):
+        defined |= {path.stem, *re.findall(r"def (test_\w+)", path.read_text(encoding="utf-8"))}
+    missing += [t for t in re.findall(r"\b(test_\w+)\b", text) if t not in defined]
+    assert not missing, f"{page} names what is not there: {sorted(set(missing))}"
