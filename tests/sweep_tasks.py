@@ -38,3 +38,26 @@ def die_then_work(payload):
 def nap(payload):
     time.sleep(payload["seconds"])
     return {"x": payload["x"]}
+
+
+def _log_run(payload) -> None:
+    """Append the run's scenario (its record, as JSON) to ``$WMM_TEST_GATE/runs.log``: one
+    line per run made, in any process."""
+    import json
+
+    gate = Path(os.environ["WMM_TEST_GATE"])
+    line = json.dumps(payload["scenario"], sort_keys=True)
+    with (gate / "runs.log").open("a") as f:
+        f.write(line + "\n")
+
+
+def gated_run(payload):
+    """A sweep run that says it started (``$WMM_TEST_GATE/started``) and waits for the test
+    to open the gate (``$WMM_TEST_GATE/open``), then is refused at once (no simulation)."""
+    gate = Path(os.environ["WMM_TEST_GATE"])
+    (gate / "started").write_text(str(os.getpid()))
+    deadline = time.monotonic() + 300.0  # a test that died must not leave a worker for ever
+    while not (gate / "open").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    _log_run(payload)
+    return {"refused": "not run (a test's gate)", "measures": {}, "log": []}

@@ -624,15 +624,15 @@ def _cmd_scenes_generate(args: argparse.Namespace) -> int:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .sweep import load_sweep, run_sweep, write_report
+    from .sweep import load_sweep, run_sweep, sweep_folder, write_report
 
     if args.report is not None:
         if args.spec is not None:
             raise WmmError("give a sweep file or --report DIR, not both")
         folder = Path(args.report)
-        if not (folder / "runs").is_dir():
+        if not os.path.islink(folder) and not (folder / "runs").is_dir():
             raise WmmError(f"--report {folder}: no runs/ folder: is it the --out of 'wmm sweep'?")
-        print(f"report: {write_report(folder)}")
+        print(f"report: {write_report(folder)}")  # checked and locked (wmm.sweep.execute)
         return EXIT_OK
     if args.spec is None:
         raise WmmError("give a sweep file (or --report DIR)")
@@ -645,6 +645,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         args.spec, duration=args.duration, workers=args.workers or os.cpu_count() or 1
     )
     out = Path(args.out) if args.out else Path("results") / "sweeps" / spec.name
+    sweep_folder(out).check()  # a folder that is not wmm's costs no run (docs/sweeps.md)
     bar = None
     if not args.quiet:
         from tqdm import tqdm
@@ -672,11 +673,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                 cluster=args.cluster,
                 retry_failed=args.retry_failed,
                 progress=progress,
+                report=True,  # while the folder is still locked
             )
     finally:
         if bar is not None:
             bar.close()
-    report = write_report(out, records)
+    report = out / "report.md"
     ok = sum(1 for r in records.values() if r["success"])
     print(f"{len(records)} runs, {ok} succeeded; report: {report}")
     return EXIT_OK

@@ -124,10 +124,10 @@ def test_a_folder_that_cannot_be_renamed_is_written_in_place(scenario, tmp_path,
     out.mkdir()
     real_replace = os.replace
 
-    def no_rename_of_out(src, dst):
+    def no_rename_of_out(src, dst, **dir_fds):  # a file's write passes its folder's fd
         if Path(src) == out:
             raise OSError(errno.EBUSY, "Device or resource busy", str(src))
-        return real_replace(src, dst)
+        return real_replace(src, dst, **dir_fds)
 
     monkeypatch.setattr(os, "replace", no_rename_of_out)
     assert run(scenario, out) == EXIT_FAILED
@@ -280,13 +280,17 @@ def test_stale_meshcat_logs_are_removed(tmp_path, monkeypatch):
     assert not stale.exists() and mine.exists() and other.exists()
 
 
-def test_atomic_write_text_keeps_a_symlink(tmp_path):
+def test_atomic_write_text_never_writes_through_a_symlink(tmp_path):
+    """A link at the destination is refused: neither it nor its target changes (a file the
+    user names through a link is resolved first, by check_output_file)."""
     target = tmp_path / "t.txt"
     target.write_text("a")
     link = tmp_path / "l.txt"
     link.symlink_to(target)
-    assert atomic_write_text(link, "b") == target
-    assert link.is_symlink() and target.read_text() == "b"
+    with pytest.raises(atomic.OutputError, match="l.txt: it is a symbolic link"):
+        atomic_write_text(link, "b")
+    assert link.is_symlink() and os.readlink(link) == str(target) and target.read_text() == "a"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["l.txt", "t.txt"]  # no temporary
 
 
 def test_atomic_output_dir_removes_its_staging_on_error(tmp_path):

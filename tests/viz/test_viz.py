@@ -372,7 +372,7 @@ def test_write_html_is_atomic(tmp_path, paper_robot, monkeypatch):
     assert path == target and "MeshCat.Viewer" in target.read_text()
     assert target.stat().st_mode & 0o777 == 0o640  # the replaced file's permissions are kept
 
-    def interrupted(src, dst):
+    def interrupted(src, dst, **dir_fds):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(os, "replace", interrupted)

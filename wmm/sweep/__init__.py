@@ -1,7 +1,14 @@
 """Sweeps: scenarios x methods x seeds as independent runs, locally or on a Dask cluster,
 and their report (docs/benchmark.md)."""
 
-from .execute import RUN_FUNCTION, SweepProgress, default_workers, read_runs, run_sweep
+from .execute import (
+    RUN_FUNCTION,
+    SweepProgress,
+    default_workers,
+    read_runs,
+    run_sweep,
+    sweep_folder,
+)
 from .pool import Attempt, Task, TaskResult, run_tasks
 from .report import REPORT_FILES, failure_cause, runs_table, wilson_interval, write_report
 from .spec import MAX_RUNS, Run, SweepFile, SweepSpec, load_sweep, run_key
@@ -25,6 +32,7 @@ __all__ = [
     "run_sweep",
     "run_tasks",
     "runs_table",
+    "sweep_folder",
     "wilson_interval",
     "write_report",
 ]

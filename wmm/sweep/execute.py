@@ -7,28 +7,59 @@ Running the same sweep again skips every run that has its file; a run whose
 function raised, or whose worker died, is recorded with its reason after one more
 try (:mod:`wmm.sweep.pool`) and counts as finished (``--retry-failed`` runs those
 again). Ctrl-C stops the workers; the finished runs stay.
+
+**The folder is wmm's** (:class:`~wmm.atomic.OwnedFolder`, the output rule of
+:mod:`wmm.atomic`): its manifest ``.wmm-sweep.json`` lists what wmm wrote there
+(``sweep.json``, ``runs``, the report's files), and ``runs/`` holds run records only.
+A folder holding anything else (your own ``report.md``, a symbolic link anywhere in it)
+is refused before any run, exit 2. While a sweep or ``--report`` writes, it holds the
+lock ``.wmm-sweep.lock`` in the folder: a second sweep into it is refused at once,
+exit 2, naming the first one's process id, and so never runs a run the first one runs.
+A new folder is created only once the runs can start (a ``--cluster`` that does not
+answer leaves none behind).
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from ..atomic import atomic_write_text
+from ..atomic import OwnedFolder
 from ..errors import OutputError
 from ..logrelay import replay
 from .pool import Task, TaskResult, run_tasks
 from .spec import Run, SweepSpec
 
-__all__ = ["RUN_FUNCTION", "SweepProgress", "default_workers", "read_runs", "run_sweep"]
+__all__ = [
+    "RUN_FUNCTION",
+    "SweepProgress",
+    "default_workers",
+    "read_runs",
+    "run_sweep",
+    "sweep_folder",
+]
 
 #: What a worker runs (importable wherever the sweep's runs go: wmm is installed there).
 RUN_FUNCTION = "wmm.sweep.worker:run_one"
 #: The run records' folder inside the sweep folder.
 RUNS = "runs"
+#: A run record's file name: its key (:func:`~wmm.sweep.spec.run_key`) and ``.json``.
+_RECORD = re.compile(r"[0-9a-f]{16}\.json\Z")
+
+
+def sweep_folder(path: str | Path, option: str = "--out") -> OwnedFolder:
+    """A sweep folder under the output rule (module docstring)."""
+    return OwnedFolder(
+        path,
+        "sweep",
+        option,
+        folders={RUNS: lambda name: _RECORD.match(name) is not None},
+        command="wmm sweep",
+    )
 
 
 class SweepProgress(NamedTuple):
@@ -91,32 +122,51 @@ def run_sweep(
     cluster: str | None = None,
     retry_failed: bool = False,
     progress: Callable[[SweepProgress], None] | None = None,
+    report: bool = False,
 ) -> dict[str, dict]:
     """Run every run of ``spec`` that ``out`` does not hold yet (module docstring); return
     the records of all the sweep's runs (those of earlier invocations included).
 
+    Args:
+        report: also write the report (:func:`~wmm.sweep.report.write_report`) while the
+            folder is still locked.
+
     Raises:
-        OutputError: ``out`` is a file, or holds another sweep's records.
+        OutputError: ``out`` is a file or a link, holds what wmm did not write there or
+            another sweep's records, or another process is writing into it.
         WmmError: the cluster cannot be reached.
         KeyboardInterrupt: Ctrl-C (the finished runs are written).
     """
-    folder = Path(out)
-    if folder.exists() and not folder.is_dir():
-        raise OutputError(f"--out {folder}: is a file, not a folder")
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / RUNS).mkdir(exist_ok=True)
-    known = folder / "sweep.json"
-    if known.is_file():
+    folder = sweep_folder(out)
+    folder.check()
+    existed = folder.exists()
+    try:
+        if existed:  # locked before its records are read: no other sweep adds any meanwhile
+            _start(folder, spec)
+        return _run(spec, folder, existed, workers, cluster, retry_failed, progress, report)
+    finally:
+        folder.close()
+
+
+def _start(folder: OwnedFolder, spec: SweepSpec, new: bool = False) -> None:
+    """Open (and lock) the sweep folder, check it holds this sweep, write sweep.json."""
+    folder.open(new=new)
+    known = folder.path / "sweep.json"
+    if folder.owns("sweep.json") and known.is_file():
         try:
             other = json.loads(known.read_text(encoding="utf-8")).get("name")
-        except (OSError, ValueError, AttributeError):
+        except (OSError, ValueError, AttributeError, RecursionError):
             other = None
         if other not in (None, spec.name):
             raise OutputError(
-                f"--out {folder}: holds the sweep {other!r}, not {spec.name!r}; choose another folder"
+                f"--out {folder.path}: holds the sweep {other!r}, not {spec.name!r}; "
+                "choose another folder"
             )
-    atomic_write_text(known, json.dumps(spec.record, indent=2) + "\n")
-    have = read_runs(folder)
+    folder.write("sweep.json", json.dumps(spec.record, indent=2) + "\n")
+
+
+def _run(spec, folder, existed, workers, cluster, retry_failed, progress, report):
+    have = read_runs(folder.path) if existed else {}
     wanted = {r.key: r for r in spec.runs}
     todo = [
         r
@@ -131,12 +181,18 @@ def run_sweep(
     if progress is not None:
         progress(SweepProgress(skipped, failed, len(spec.runs), skipped))
 
+    def ready() -> None:
+        # A new folder is made only now, once the workers or the cluster answered, and
+        # only if it is still missing: a sweep that made it meanwhile may have run any run.
+        if not folder.is_open:
+            _start(folder, spec, new=True)
+
     def finished(result: TaskResult) -> None:
         run = wanted[result.key]
         if isinstance(result.value, dict):
             replay(result.value.get("log"))  # the worker's warnings, once (wmm.logrelay)
         rec = _record(run, result)
-        atomic_write_text(folder / RUNS / f"{run.key}.json", json.dumps(rec, indent=1) + "\n")
+        folder.write(f"{RUNS}/{run.key}.json", json.dumps(rec, indent=1) + "\n")
         have[run.key] = rec
         done[0] += 1
         if not rec["success"]:
@@ -145,8 +201,14 @@ def run_sweep(
             progress(SweepProgress(done[0], state["failed"], len(spec.runs), skipped))
 
     tasks = [Task(r.key, {"scenario": r.scenario.to_record()}) for r in todo]
-    run_tasks(RUN_FUNCTION, tasks, finished, workers=workers, cluster=cluster)
-    return {k: have[k] for k in wanted if k in have}
+    run_tasks(RUN_FUNCTION, tasks, finished, workers=workers, cluster=cluster, on_ready=ready)
+    ready()  # no task to run
+    records = {k: have[k] for k in wanted if k in have}
+    if report:
+        from .report import write_report
+
+        write_report(folder, records)
+    return records
 
 
 def default_workers() -> int:

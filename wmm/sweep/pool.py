@@ -261,6 +261,7 @@ def _run_dask(
     address: str,
     on_done: Callable[[TaskResult], None],
     retries: int,
+    on_ready: Callable[[], None] | None = None,
 ) -> None:
     try:
         from distributed import Client, as_completed
@@ -276,6 +277,8 @@ def _run_dask(
     failures: dict[str, list[Attempt]] = {}
     by_future = {}
     try:
+        if on_ready is not None:
+            on_ready()
         for task in tasks:
             fut = client.submit(_call, function, task.payload, key=f"wmm-{task.key}", pure=False)
             by_future[fut] = task
@@ -322,6 +325,7 @@ def run_tasks(
     workers: int | None = None,
     cluster: str | None = None,
     retries: int = 1,
+    on_ready: Callable[[], None] | None = None,
 ) -> None:
     """Run ``function(task.payload)`` for every task (module docstring); ``on_done(result)``
     as each ends.
@@ -333,6 +337,8 @@ def run_tasks(
         workers: local worker processes (default: the machine's cores).
         cluster: a Dask scheduler's address, instead of the local pool.
         retries: further attempts of a task that failed (raised, or its worker died).
+        on_ready: called once before the first task is handed out, once the cluster has
+            answered (a sweep creates its folder then); not called without tasks.
 
     Raises:
         WmmError: no Dask client, or no scheduler at ``cluster``.
@@ -344,9 +350,11 @@ def run_tasks(
     if not tasks:
         return
     if cluster is not None:
-        _run_dask(function, tasks, cluster, on_done, retries)
+        _run_dask(function, tasks, cluster, on_done, retries, on_ready)
     else:
         n = workers if workers is not None else (os.cpu_count() or 1)
         if n < 1:
             raise WmmError(f"--workers must be >= 1, got {n}")
+        if on_ready is not None:
+            on_ready()
         _run_local(function, tasks, n, on_done, retries)

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..atomic import atomic_write_bytes, atomic_write_text
+from ..errors import OutputError
 from ..scenario import RunSummary
 
 __all__ = ["REPORT_FILES", "failure_cause", "wilson_interval", "write_report"]
@@ -289,12 +289,36 @@ def _plots(records: list[dict], methods: list[str]) -> dict[str, bytes]:
     return pngs
 
 
-def write_report(folder: str | Path, records: dict[str, dict] | None = None) -> Path:
+def write_report(folder, records: dict[str, dict] | None = None) -> Path:
     """Write runs.csv, report.md and the plots into ``folder`` from its run records (read
-    from ``folder/runs`` when not given); return report.md's path."""
+    from ``folder/runs`` when not given); return report.md's path.
+
+    ``folder``: a sweep folder's path (``wmm sweep --report DIR``: checked, and locked
+    while the report is written, as :func:`~wmm.sweep.execute.run_sweep` does), or the
+    open :class:`~wmm.atomic.OwnedFolder` of a running sweep. Only files wmm wrote there
+    are replaced (the output rule of :mod:`wmm.atomic`).
+
+    Raises:
+        OutputError: the folder is not a sweep folder of wmm's, holds what wmm did not
+            write there, or another process is writing into it.
+    """
+    from ..atomic import OwnedFolder
+    from .execute import sweep_folder
+
+    if isinstance(folder, OwnedFolder):
+        return _write_report(folder, records)
+    owned = sweep_folder(folder, "--report")
+    owned.check()
+    if not owned.exists():
+        raise OutputError(f"--report {folder}: no such folder")
+    with owned.open():
+        return _write_report(owned, records)
+
+
+def _write_report(owned, records: dict[str, dict] | None) -> Path:
     from .execute import read_runs
 
-    folder = Path(folder)
+    folder = owned.path
     records = read_runs(folder) if records is None else records
     try:
         sweep = json.loads((folder / "sweep.json").read_text(encoding="utf-8"))
@@ -312,7 +336,7 @@ def write_report(folder: str | Path, records: dict[str, dict] | None = None) -> 
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(header)
     w.writerows(rows)
-    atomic_write_text(folder / "runs.csv", buf.getvalue())
+    owned.write("runs.csv", buf.getvalue())
     scenes = len({(r["scenario"], r["source"]) for r in recs})
     text = [
         f"# Sweep {sweep.get('name', folder.name)}",
@@ -338,10 +362,10 @@ def write_report(folder: str | Path, records: dict[str, dict] | None = None) -> 
         "Plots: `success_vs_density.png`, `min_manipulability.png`, `time_to_goal.png`.",
         "",
     ]
-    path = atomic_write_text(folder / "report.md", "\n".join(text))
+    path = owned.write("report.md", "\n".join(text))
     if recs:
         for name, png in _plots(recs, methods).items():
-            atomic_write_bytes(folder / name, png)
+            owned.write(name, png)
     return path
 
 

@@ -226,12 +226,15 @@ def write_html(
     markers: Markers | None = None,
     **options,
 ) -> Path:
-    """Write :func:`scene_html` to ``path`` atomically (:mod:`wmm.viz.files`); return the path.
+    """Write :func:`scene_html` to ``path`` atomically (:func:`wmm.atomic.atomic_write_text`:
+    never through a symbolic link; resolve a file the user named with
+    :func:`wmm.atomic.check_output_file` first); return the path.
 
     ``options`` are :func:`scene_html`'s keyword arguments.
 
     Raises:
-        ViewerError: bad input, or the file cannot be written (naming it).
+        ViewerError: bad input; OutputError: ``path`` is a link, a folder, a device, or
+            cannot be written (naming it).
     """
     page = scene_html(robot, run, obstacles, markers, **options)
     return atomic_write_text(path, page)

@@ -18,7 +18,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..atomic import add_to_manifest, check_output_file, is_incomplete, read_manifest
-from ..errors import WmmError
+from ..errors import OutputError, WmmError
 from .export import Recording, write_html
 from .live import LiveViewer
 from .markers import Markers
@@ -177,14 +177,29 @@ def load_results(results_dir: str | Path) -> LoadedRun:
 
 
 def write_results_html(results_dir: str | Path, path: str | Path | None = None) -> Path:
-    """Write the animation of a finished run (default: ``<results_dir>/view.html``)."""
-    folder = Path(os.path.realpath(results_dir))
-    given = Path(results_dir) / "view.html" if path is None else Path(path)
-    results = [folder / n for n in (read_manifest(folder) or ()) if n != "view.html"]
-    results += [folder / n for n in ("summary.json", "scenario.json", "trajectory.csv")]
-    out = check_output_file(given, "--html", protect=tuple(results))
+    """Write the animation of a finished run (default: ``<results_dir>/view.html``).
+
+    The default page is a write into wmm's own results folder, under the output rule
+    (:mod:`wmm.atomic`): the folder must not be a symbolic link, and ``view.html`` must be
+    new or one wmm wrote there (listed in the manifest), never a link. ``path``, a file the
+    user names, is written where it resolves (:func:`~wmm.atomic.check_output_file`).
+
+    Raises:
+        OutputError: the page cannot be written there (naming why); WmmError: the folder
+            is not a run's results.
+    """
+    given_dir = Path(results_dir)
+    folder = Path(os.path.realpath(given_dir))
+    if path is None:
+        out = _default_page(given_dir, folder)
+    else:
+        results = [folder / n for n in (read_manifest(folder) or ()) if n != "view.html"]
+        results += [folder / n for n in ("summary.json", "scenario.json", "trajectory.csv")]
+        out = check_output_file(Path(path), "--html", protect=tuple(results))
     run = load_results(results_dir)
-    written = write_html(
+    if out.parent == folder:  # a page beside the results: a later run may replace it
+        add_to_manifest(folder, out.name)  # listed first: a page cut short is still wmm's
+    return write_html(
         out,
         run.robot,
         run.recording,
@@ -192,6 +207,25 @@ def write_results_html(results_dir: str | Path, path: str | Path | None = None) 
         run.markers,
         title=f"wmm: {run.scenario.name}",
     )
-    if written.parent == folder:  # a page beside the results: a later run may replace it
-        add_to_manifest(folder, written.name)
-    return written
+
+
+def _default_page(given: Path, folder: Path) -> Path:
+    """``folder/view.html``, checked against the output rule (:func:`write_results_html`)."""
+    if os.path.islink(given):
+        raise OutputError(
+            f"{given}: is a symbolic link (wmm never writes through a link); give the folder "
+            "it points to, or --html FILE"
+        )
+    page = folder / "view.html"
+    if os.path.lexists(page):
+        if os.path.islink(page):
+            raise OutputError(
+                f"cannot write {given / 'view.html'}: it is a symbolic link (wmm never writes "
+                "through a link); remove it, or give --html FILE"
+            )
+        if "view.html" not in (read_manifest(folder) or ()):
+            raise OutputError(
+                f"cannot write {given / 'view.html'}: a file wmm did not write is there "
+                "(the folder's manifest does not list it); remove it, or give --html FILE"
+            )
+    return check_output_file(page, "--html")
