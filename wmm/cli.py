@@ -640,12 +640,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise WmmError("--workers and --cluster: choose one (the cluster has its own workers)")
     if args.workers is not None and not 1 <= args.workers <= 1024:
         raise WmmError(f"--workers must be between 1 and 1024, got {args.workers}")
+    if args.out:  # a folder that is not wmm's costs no scene generated (docs/sweeps.md)
+        sweep_folder(args.out).check()
     # The scenes of generate blocks are made on the local cores the runs will use.
     spec = load_sweep(
         args.spec, duration=args.duration, workers=args.workers or os.cpu_count() or 1
     )
     out = Path(args.out) if args.out else Path("results") / "sweeps" / spec.name
-    sweep_folder(out).check()  # a folder that is not wmm's costs no run (docs/sweeps.md)
+    if not args.out:
+        sweep_folder(out).check()  # a folder that is not wmm's costs no run
     bar = None
     if not args.quiet:
         from tqdm import tqdm

@@ -109,8 +109,10 @@ def test_scenes_generate_writes_valid_deterministic_files(tmp_path, capsys):
     a, b = tmp_path / "a", tmp_path / "b"
     assert main(["scenes", "generate", "--count", "2", "--seed", "3", "--out", str(a)]) == EXIT_OK
     assert main(["scenes", "generate", "--count", "2", "--seed", "3", "--out", str(b)]) == EXIT_OK
-    files = sorted(p.name for p in a.iterdir())
-    assert len(files) == 2 and files == sorted(p.name for p in b.iterdir())
+    files = sorted(p.name for p in a.glob("*.yaml"))
+    assert len(files) == 2 and files == sorted(p.name for p in b.glob("*.yaml"))
+    hidden = {".wmm-scenes.json", ".wmm-scenes.lock"}  # the manifest and the lock (wmm.atomic)
+    assert {p.name for p in a.iterdir()} == {*files, *hidden}
     assert all((a / f).read_bytes() == (b / f).read_bytes() for f in files)
     assert main(["validate", *(str(a / f) for f in files)]) == EXIT_OK
     assert main(["scenes", "generate", "--count", "0", "--seed", "3", "--out", str(a)]) == 2
