@@ -621,3 +621,59 @@ def test_temporary_files_of_a_killed_writer_are_removed_and_a_live_ones_kept(tmp
     with folder.open():
         pass
     assert not dead.exists() and live.exists()
+
+
+SCENE_NAMES = ("scene_paper_1_000.yaml", "scene_paper_1_001.yaml", "notes.txt")
+
+
+@settings(
+    max_examples=40,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(
+    planted=st.dictionaries(st.sampled_from(SCENE_NAMES), st.sampled_from(KINDS[1:]), max_size=2),
+    manifest=st.sampled_from(("absent", "lists-all", "lists-none", "garbage", "link")),
+)
+def test_scenes_into_any_folder_leave_every_file_outside_as_it_was(quick_scenes, planted, manifest):
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        outside = root / "outside"
+        outside.mkdir()
+        (outside / "victim.txt").write_text("precious")
+        (outside / "victim_dir").mkdir()
+        out = root / "s"
+        out.mkdir()
+        for name, kind in planted.items():
+            p = out / name
+            if kind == "file":
+                p.write_text("the user's own")
+            elif kind == "dir":
+                p.mkdir()
+            else:
+                p.symlink_to(outside / ("victim.txt" if kind == "link-file" else "victim_dir"))
+        m = out / ".wmm-scenes.json"
+        listed = set(SCENE_NAMES) if manifest == "lists-all" else set()
+        if manifest in ("lists-all", "lists-none"):
+            m.write_text(
+                json.dumps({"written_by": "wmm", "kind": "scenes", "files": sorted(listed)})
+            )
+        elif manifest == "garbage":
+            m.write_text("[")
+        elif manifest == "link":
+            m.symlink_to(outside / "victim.txt")
+        before_outside, before = snapshot(outside), snapshot(out)
+        with contextlib.redirect_stderr(io.StringIO()), contextlib.redirect_stdout(io.StringIO()):
+            code = scenes(out)
+        assert code in ALLOWED
+        assert snapshot(outside) == before_outside
+        after = snapshot(out)
+        clean = manifest in ("absent", "lists-all", "lists-none") and all(
+            kind == "file" and name in listed for name, kind in planted.items()
+        )
+        if clean:  # nothing that is not wmm's: written, the manifest listing the scenes
+            assert code == EXIT_OK
+            assert set(SCENE_NAMES[:2]) <= set(json.loads(m.read_text())["files"])
+        else:  # a link, a folder, a stranger or a tampered manifest: nothing written
+            assert code == EXIT_BAD_INPUT and after == before
