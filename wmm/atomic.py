@@ -383,10 +383,12 @@ def _write_at(dfd: int, name: str, data: bytes, shown) -> None:
     _refuse_kind(st, shown)
     mode = st.st_mode & 0o777 if st is not None else 0o666 & ~_umask()
     tmp: str | None = None
+    fd = -1
     try:
         with latch.deferred():  # a Ctrl-C lands after ``tmp`` is known: it is removed
             fd, tmp = _temp_at(dfd, name)
         with os.fdopen(fd, "wb") as f:
+            fd = -1  # the file object closes it
             os.fchmod(f.fileno(), mode)
             f.write(data)
             f.flush()
@@ -399,6 +401,8 @@ def _write_at(dfd: int, name: str, data: bytes, shown) -> None:
     except OSError as exc:
         raise _write_error(f"cannot write {shown}", exc) from exc
     finally:
+        if fd >= 0:
+            os.close(fd)
         if tmp is not None:
             with contextlib.suppress(OSError):
                 os.unlink(tmp, dir_fd=dfd)
@@ -820,17 +824,28 @@ class OwnedFolder:
                 raise ValueError(f"{name!r} is not a file of {sub}/")
             _write_at(self._sub[sub], leaf, data, shown)
             return shown
-        if leaf not in self._files:
-            st = _lstat_at(self._fd, leaf)
-            if st is not None:
-                raise OutputError(
-                    f"cannot write {shown}: a file wmm did not write is there; remove it, "
-                    "or choose another folder"
-                )
-            self._files.add(leaf)
-            self._write_manifest()
+        self.claim(leaf)
         _write_at(self._fd, leaf, data, shown)
         return shown
+
+    def claim(self, *names: str) -> None:
+        """List ``names`` (files of the folder itself) in the manifest, in one write, before
+        they are written (:meth:`write` claims its own; many files: claim them first).
+
+        Raises:
+            OutputError: one of them is there and wmm did not write it.
+        """
+        new = [n for n in dict.fromkeys(names) if n not in self._files]
+        if not new:
+            return
+        for name in new:
+            if "/" in name or name in ("", ".", "..") or _lstat_at(self._fd, name) is not None:
+                raise OutputError(
+                    f"cannot write {self.path / name}: a file wmm did not write is there; "
+                    "remove it, or choose another folder"
+                )
+        self._files.update(new)
+        self._write_manifest()
 
     def close(self) -> None:
         """Close the folder and release its lock (the lock file stays: it is wmm's)."""

@@ -88,5 +88,10 @@ def save_scenes(scenes: list[dict], out: str | Path) -> list[Path]:
     folder = Path(out)
     if folder.exists() and not folder.is_dir():
         raise GeneratorError(f"--out {folder}: is a file, not a folder")
+    names = [f"{scene['name']}.yaml" for scene in scenes]
     with scenes_folder(folder).open() as owned:
-        return [owned.write(f"{scene['name']}.yaml", scene_yaml(scene, folder)) for scene in scenes]
+        owned.claim(*names)  # one manifest for all (10,000 scenes: not 10,000 manifests)
+        return [
+            owned.write(name, scene_yaml(scene, folder))
+            for name, scene in zip(names, scenes, strict=True)
+        ]
