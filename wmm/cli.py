@@ -624,15 +624,15 @@ def _cmd_scenes_generate(args: argparse.Namespace) -> int:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .sweep import load_sweep, run_sweep, write_report
+    from .sweep import load_sweep, run_sweep, sweep_folder, write_report
 
     if args.report is not None:
         if args.spec is not None:
             raise WmmError("give a sweep file or --report DIR, not both")
         folder = Path(args.report)
-        if not (folder / "runs").is_dir():
+        if not os.path.islink(folder) and not (folder / "runs").is_dir():
             raise WmmError(f"--report {folder}: no runs/ folder: is it the --out of 'wmm sweep'?")
-        print(f"report: {write_report(folder)}")
+        print(f"report: {write_report(folder)}")  # checked and locked (wmm.sweep.execute)
         return EXIT_OK
     if args.spec is None:
         raise WmmError("give a sweep file (or --report DIR)")
@@ -640,11 +640,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise WmmError("--workers and --cluster: choose one (the cluster has its own workers)")
     if args.workers is not None and not 1 <= args.workers <= 1024:
         raise WmmError(f"--workers must be between 1 and 1024, got {args.workers}")
+    if args.out:  # a folder that is not wmm's costs no scene generated (docs/sweeps.md)
+        sweep_folder(args.out).check()
     # The scenes of generate blocks are made on the local cores the runs will use.
     spec = load_sweep(
         args.spec, duration=args.duration, workers=args.workers or os.cpu_count() or 1
     )
     out = Path(args.out) if args.out else Path("results") / "sweeps" / spec.name
+    if not args.out:
+        sweep_folder(out).check()  # a folder that is not wmm's costs no run
     bar = None
     if not args.quiet:
         from tqdm import tqdm
@@ -672,11 +676,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                 cluster=args.cluster,
                 retry_failed=args.retry_failed,
                 progress=progress,
+                report=True,  # while the folder is still locked
             )
     finally:
         if bar is not None:
             bar.close()
-    report = write_report(out, records)
+    report = out / "report.md"
     ok = sum(1 for r in records.values() if r["success"])
     print(f"{len(records)} runs, {ok} succeeded; report: {report}")
     return EXIT_OK
