@@ -7,9 +7,8 @@ does when it runs the GA again during the motion). TIAGo: the same from its
 mid-range posture. Obstacles: the paper's four cylinders (the clearance
 constraint is evaluated by FCL for every candidate, the query capped at
 ``clearance_margin + 1 m`` as in a run). The warm call is also timed with the collision
-screen off (``Scene.screen``, wmm/collision/screen.py) and with pymoo's own NSGA2
-(``engine="pymoo"``, its Population objects, instead of wmm.redundancy.nsga2's arrays), in
-the same run: the same placements, the differences are the screen's and the engine's.
+screen off (``Scene.screen``, wmm/collision/screen.py), in the same run: the same
+placements, the difference is the screen's.
 """
 
 from __future__ import annotations
@@ -62,7 +61,7 @@ def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
     number, repeat = (200, 3) if quick else (1000, 5)
     step = time_call(bare, number, repeat)  # before and after the calls: the minimum
     cap = params.clearance_margin + 1.0
-    cold_t, warm_t, plain_t, pymoo_t, evals, wall = [], [], [], [], 0, 0.0
+    cold_t, warm_t, plain_t, evals, wall = [], [], [], 0, 0.0
 
     def clearance(Q):  # capped as in the runner (wmm.scenario.runner): the GA only needs the margin
         return scene.clearances(geometry, Q, max_distance=cap)
@@ -85,12 +84,6 @@ def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
         scene.screen = True
         if not np.array_equal(plain.q, warm.q):  # pragma: no cover - the screen is exact
             raise RuntimeError("the GA's placement differs with the collision screen off")
-        objects = RedundancyResolver(robot, seeded, clearance=clearance, engine="pymoo")
-        t0 = time.perf_counter()
-        theirs = objects.solve(q, target + np.array([0.05, 0.0, 0.0]), previous=cold)
-        pymoo_t.append(time.perf_counter() - t0)
-        if not np.array_equal(theirs.q, warm.q):  # pragma: no cover - the same generations
-            raise RuntimeError("the GA's placement differs with pymoo's NSGA2")
     step = min(step, time_call(bare, number, repeat))
     warm_ms = float(np.median(warm_t)) * 1e3
 
@@ -115,7 +108,6 @@ def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
             plain_t,
             "the same placements; Scene.screen = False",
         ),
-        ms("GA call, warm, pymoo's NSGA2 objects", pymoo_t, 'the same placements; engine="pymoo"'),
         BenchResult(
             "ga",
             robot.name,

@@ -1,8 +1,9 @@
 """NSGA-II (pymoo) on :class:`~wmm.redundancy.problem.PlacementProblem`: seeded, warm-started.
 
-**The loop.** NSGA-II is stepped generation by generation (``next``), by default on
-arrays (:class:`~wmm.redundancy.nsga2.ArrayNSGA2`; ``engine="pymoo"``: pymoo's ``NSGA2``
-itself, the same generations to the last bit), so that the stopping rule is item I's: go on
+**The loop.** pymoo's ``NSGA2`` (SBX crossover, polynomial mutation, binary tournament,
+rank-and-crowding survival, duplicate elimination; the Lamarckian
+:class:`~wmm.redundancy.problem.PlacementRepair` on every candidate) is stepped generation
+by generation through pymoo's ask-and-tell interface, so that the stopping rule is item I's: go on
 until a candidate meets the end-effector tolerance (and the other constraints), then for at
 least ``min_generations`` and until the chosen solution has not improved for ``patience``
 generations; stop at ``max_generations`` or ``time_budget`` otherwise, and say which.
@@ -28,19 +29,15 @@ import time
 from typing import NamedTuple
 
 import numpy as np
+from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.termination import get_termination
 
 from ..errors import RedundancyError
 from ..model.robot import Robot
 from ..params import GAParams
-from .nsga2 import ArrayNSGA2
 from .problem import ClearanceFn, PlacementProblem, PlacementRepair
 
-__all__ = ["ENGINES", "RedundancyResolver", "RedundancyResult"]
-
-#: The NSGA-II implementations :class:`RedundancyResolver` can step: ``"arrays"``
-#: (:class:`~wmm.redundancy.nsga2.ArrayNSGA2`, the default) and ``"pymoo"``
-#: (``pymoo.algorithms.moo.nsga2.NSGA2``): the same generations to the last bit.
-ENGINES = ("arrays", "pymoo")
+__all__ = ["RedundancyResolver", "RedundancyResult"]
 
 
 class RedundancyResult(NamedTuple):
@@ -88,11 +85,9 @@ class RedundancyResult(NamedTuple):
     wall_time: float
 
 
-def _optimum(algorithm) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``(X, F, G, CV)`` of the engine's current optimum (NSGA2's ``opt``)."""
-    if isinstance(algorithm, ArrayNSGA2):
-        k = algorithm.optimum()
-        return algorithm.X[k], algorithm.F[k], algorithm.G[k], algorithm.CV[k]
+def _optimum(algorithm: NSGA2) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(X, F, G, CV)`` of NSGA2's current optimum ``opt``: its feasible non-dominated
+    candidates, or the least infeasible one (new arrays: ``Population.get`` copies)."""
     opt = algorithm.opt
     if opt is None or len(opt) == 0:  # pragma: no cover - pymoo always keeps one
         opt = algorithm.pop
@@ -121,9 +116,6 @@ class RedundancyResolver:
             or ``None`` when there are no obstacles.
         ground: batched height ``(N, nq) -> (N,)`` [m] of the arm's lowest point
             above the ground (kept above ``params.ground_margin``), or ``None``.
-        engine: ``"arrays"`` (pymoo's operators on arrays, :mod:`wmm.redundancy.nsga2`)
-            or ``"pymoo"`` (pymoo's NSGA2 with its Population objects): the same results,
-            the first about three times cheaper (docs/performance.md).
     """
 
     def __init__(
@@ -132,11 +124,7 @@ class RedundancyResolver:
         params: GAParams | None = None,
         clearance: ClearanceFn | None = None,
         ground: ClearanceFn | None = None,
-        engine: str = "arrays",
     ) -> None:
-        if engine not in ENGINES:
-            raise RedundancyError(f"engine must be one of {ENGINES}, got {engine!r}")
-        self.engine = engine
         self.robot = robot
         self.params = params or GAParams()
         self.clearance = clearance
@@ -183,8 +171,11 @@ class RedundancyResolver:
         generations = 0
         reason = ""
         while algorithm.has_next():
-            algorithm.next()
-            generations = algorithm.n_gen - 1 if algorithm.n_gen is not None else generations + 1
+            infills = algorithm.ask()  # None when mating found no new candidate: pymoo stops
+            if infills is not None:
+                algorithm.evaluator.eval(problem, infills, algorithm=algorithm)
+            algorithm.tell(infills=infills)
+            generations = algorithm.n_gen - 1  # pymoo counts the initial population as 1
             _, F, _, CV = _optimum(algorithm)
             F = F[CV <= 0.0]
             if len(F):
@@ -205,21 +196,18 @@ class RedundancyResolver:
                 reason = f"time budget of {p.time_budget:g} s used up"
                 break
         else:
-            reason = f"budget of {p.max_generations} generations used up"
+            if algorithm.termination.force_termination:  # pymoo: mating found nothing new
+                reason = "no new candidate could be bred (every child a duplicate)"
+            else:
+                reason = f"budget of {p.max_generations} generations used up"
         return self._result(
             problem, algorithm, q_now, generations, reason, time.perf_counter() - t0
         )
 
-    def _algorithm(self, problem: PlacementProblem, X0: np.ndarray, seed: int):
-        """The engine, set up for ``problem`` from the initial population ``X0``."""
+    def _algorithm(self, problem: PlacementProblem, X0: np.ndarray, seed: int) -> NSGA2:
+        """pymoo's NSGA2 set up for ``problem`` from the initial population ``X0`` (repaired,
+        duplicates dropped by pymoo), its random numbers all drawn from ``seed``."""
         p = self.params
-        if self.engine == "arrays":
-            return ArrayNSGA2(
-                problem, X0, p.pop_size, PlacementRepair().apply, p.max_generations, seed
-            )
-        from pymoo.algorithms.moo.nsga2 import NSGA2
-        from pymoo.termination import get_termination
-
         algorithm = NSGA2(
             pop_size=p.pop_size, sampling=X0, repair=PlacementRepair(), eliminate_duplicates=True
         )
@@ -258,7 +246,7 @@ class RedundancyResolver:
         p = self.params
         X, F, G, CV = _optimum(algorithm)
         feasible_mask = CV <= 0.0
-        if feasible_mask.any():  # X, F, G are the engine's copies (fancy indexing, get)
+        if feasible_mask.any():  # X, F, G are copies (Population.get): ours to freeze
             X, F, G = X[feasible_mask], F[feasible_mask], G[feasible_mask]
         success = bool(feasible_mask.any())
         if success:
