@@ -2,12 +2,13 @@ r"""What wmm reads from a URDF besides Pinocchio's model: joint types and link g
 
 Pinocchio gives the kinematic tree and the inertia; this module gives the parts of
 the URDF Pinocchio does not keep in its model: joint types (``continuous`` vs
-``revolute``), and each link's visual and collision geometry with its origin, so
-that the collision layer (python-fcl) and the viewer (meshcat) read their shapes
-from the same file the dynamics come from. The file is read by
-:mod:`wmm.model.urdf_xml` (the standard library's XML parser, with yourdfpy's
-values); yourdfpy itself, and the trimesh it imports, are loaded only when
-:attr:`UrdfInfo.urdf` is asked for (mesh files are read by :mod:`wmm.meshes`).
+``revolute``), each link's own inertia (Pinocchio merges the links of fixed joints into
+their parent body), and each link's visual and collision geometry with its origin and
+material, so that the collision layer (python-fcl) and the viewer (meshcat) read their
+shapes from the same file the dynamics come from. yourdfpy reads the file (meshes are
+not loaded here: :mod:`wmm.meshes` reads them when a layer needs them), after
+:func:`~wmm.model.urdf_check.check_urdf_file` has refused what is not strict XML (yourdfpy
+recovers from broken XML and reads what it can).
 
 It also checks what every physics engine needs of a link's inertia
 (:func:`inertia_problem`): a rigid body's principal moments of inertia about its
@@ -27,9 +28,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import yourdfpy
 
 from ..errors import ModelError, format_choices
-from .urdf_xml import XmlElement, XmlUrdf, parse_urdf
+from .urdf_check import check_urdf_file
 
 __all__ = ["InertiaProblem", "Shape", "UrdfInfo", "inertia_problem"]
 
@@ -117,11 +119,13 @@ _WARNED: set[tuple[str, str]] = set()
 class UrdfInfo:
     """A parsed URDF, with the lookups wmm needs."""
 
-    def __init__(self, path: Path, xml: XmlUrdf, package_dirs: list[str]) -> None:
+    def __init__(self, path: Path, urdf: yourdfpy.URDF, package_dirs: list[str]) -> None:
         self.path = path
-        self._xml = xml
+        #: The file as read by yourdfpy (no meshes loaded).
+        self.urdf = urdf
         self.package_dirs = package_dirs
-        self.name = xml.name
+        self.name = urdf.robot.name
+        self._materials = {m.name: m for m in urdf.robot.materials}
 
     @classmethod
     def load(
@@ -139,14 +143,17 @@ class UrdfInfo:
             raise ModelError(f"{path} is a folder, not a URDF file")
         if not path.is_file():
             raise ModelError(f"URDF file not found: {path}")
+        check_urdf_file(path)
         dirs = [*(package_dirs or []), *package_dirs_for(path)]
         try:
-            xml = parse_urdf(path)
-        except Exception as exc:  # ParseError, KeyError (a missing attribute), ValueError
+            urdf = yourdfpy.URDF.load(
+                str(path), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
+            )
+        except Exception as exc:  # KeyError (a missing attribute), ValueError, AttributeError
             raise ModelError(f"{path}: not a valid URDF: {exc}") from exc
-        if not xml.links:
+        if not urdf.robot.links:
             raise ModelError(f"{path}: the URDF has no links")
-        info = cls(path, xml, dirs)
+        info = cls(path, urdf, dirs)
         for problem in info.inertia_problems():
             if (str(path), problem.link) in _WARNED:  # once per process: a sweep loads it often
                 continue
@@ -160,22 +167,6 @@ class UrdfInfo:
             )
         return info
 
-    @functools.cached_property
-    def urdf(self):
-        """The file as a ``yourdfpy.URDF`` (imports yourdfpy and trimesh at the first call;
-        meshes are not loaded)."""
-        import yourdfpy
-
-        try:
-            return yourdfpy.URDF.load(
-                str(self.path),
-                build_scene_graph=False,
-                load_meshes=False,
-                load_collision_meshes=False,
-            )
-        except Exception as exc:  # yourdfpy raises lxml, KeyError, ValueError, ...
-            raise ModelError(f"{self.path}: not a valid URDF: {exc}") from exc
-
     def validate(self) -> bool:
         """yourdfpy's own validation of the URDF."""
         return bool(self.urdf.validate())
@@ -184,11 +175,11 @@ class UrdfInfo:
         """Every link whose ``<inertial>`` fails :func:`inertia_problem`, in URDF order
         (links without ``<inertial>`` are massless and pass)."""
         out = []
-        for link in self._xml.links.values():
-            if not link.has_inertial:
+        for link in self.urdf.robot.links:
+            if link.inertial is None:
                 continue
-            mass = 0.0 if link.mass is None else float(link.mass)
-            inertia = np.zeros((3, 3)) if link.inertia is None else link.inertia
+            mass = 0.0 if link.inertial.mass is None else float(link.inertial.mass)
+            inertia = np.zeros((3, 3)) if link.inertial.inertia is None else link.inertial.inertia
             reason = inertia_problem(mass, inertia)
             if reason is not None:
                 out.append(InertiaProblem(link.name, reason))
@@ -196,15 +187,15 @@ class UrdfInfo:
 
     def joint_type(self, name: str) -> str | None:
         """URDF type (``revolute``, ``continuous``, ...) of joint ``name``, or ``None``."""
-        joint = self._xml.joints.get(name)
+        joint = self.urdf.joint_map.get(name)
         return None if joint is None else joint.type
 
     def child_link(self, joint: str) -> str:
         """Child link of ``joint``."""
-        j = self._xml.joints.get(joint)
+        j = self.urdf.joint_map.get(joint)
         if j is None:
             raise ModelError(
-                f"{self.path}: no joint {joint!r}; joints are {format_choices(self._xml.joints)}"
+                f"{self.path}: no joint {joint!r}; joints are {format_choices(self.urdf.joint_map)}"
             )
         return j.child
 
@@ -222,40 +213,52 @@ class UrdfInfo:
     @property
     def link_names(self) -> tuple[str, ...]:
         """Every link of the URDF."""
-        return tuple(self._xml.links)
+        return tuple(self.urdf.link_map)
 
     @functools.cache  # noqa: B019 - one UrdfInfo per robot, a handful of links
     def shapes(self, link: str, collision: bool = True) -> tuple[Shape, ...]:
         """Collision (or visual) elements of ``link``, in the link frame."""
-        lk = self._xml.links.get(link)
+        lk = self.urdf.link_map.get(link)
         if lk is None:
             raise ModelError(
                 f"{self.path}: no link {link!r}; links are {format_choices(self.link_names)}"
             )
         return tuple(self._shape(link, el) for el in (lk.collisions if collision else lk.visuals))
 
-    def _shape(self, link: str, el: XmlElement) -> Shape:
+    def _shape(self, link: str, el: yourdfpy.Collision | yourdfpy.Visual) -> Shape:
         origin = np.eye(4) if el.origin is None else np.array(el.origin, dtype=float)
-        rgba = None if el.material is None else self._material_rgba(*el.material)
-        if el.kind != "mesh":
-            return Shape(link, el.kind, el.size, origin, rgba=rgba)
-        scale = el.scale
+        material = getattr(el, "material", None)  # a <collision> has none
+        rgba = None if material is None else self._material_rgba(material)
+        g = el.geometry
+        if g.box is not None:
+            return Shape(link, "box", tuple(float(x) for x in g.box.size), origin, rgba=rgba)
+        if g.cylinder is not None:
+            size = (float(g.cylinder.radius), float(g.cylinder.length))
+            return Shape(link, "cylinder", size, origin, rgba=rgba)
+        if g.sphere is not None:
+            return Shape(link, "sphere", (float(g.sphere.radius),), origin, rgba=rgba)
+        if g.mesh is None:
+            raise ModelError(f"{self.path}: link {link!r} has an element without geometry")
+        scale = g.mesh.scale
         if scale is None:
             scale3 = (1.0, 1.0, 1.0)
         elif np.ndim(scale) == 0:
             scale3 = (float(scale),) * 3
         else:
             scale3 = tuple(float(s) for s in scale)
-        return Shape(link, "mesh", scale3, origin, mesh=self.resolve_uri(el.filename), rgba=rgba)
+        mesh = self.resolve_uri(g.mesh.filename)
+        return Shape(link, "mesh", scale3, origin, mesh=mesh, rgba=rgba)
 
     def _material_rgba(
-        self, name: str | None, rgba: tuple[float, ...] | None
+        self, material: yourdfpy.Material
     ) -> tuple[float, float, float, float] | None:
-        if rgba is None and name:
-            rgba = self._xml.materials.get(name)
-        if rgba is None:
+        """A visual's colour: its own ``<color>``, else the robot-level material of its name."""
+        color = material.color
+        if color is None and material.name in self._materials:
+            color = self._materials[material.name].color
+        if color is None:
             return None
-        r, g, b, a = (float(x) for x in rgba)
+        r, g, b, a = (float(x) for x in color.rgba)
         return (r, g, b, a)
 
     def resolve_uri(self, uri: str) -> str:
