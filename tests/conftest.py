@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
@@ -10,11 +9,6 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-# Every figure in the process that runs the scenario (no plot worker: wmm.results.plot_workers),
-# in this process and in the wmm programs the tests start, whatever the shell has set: the
-# suite's runs share two cores already. tests/results/test_plot_workers.py sets its own.
-os.environ["WMM_PLOT_WORKERS"] = "0"
 
 import wmm
 

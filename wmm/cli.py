@@ -466,7 +466,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from .atomic import check_output_file
         from .progress import ProgressBar
         from .results import check_output_dir, save_outcome
-        from .results.plot_workers import PlotWorkers, worker_count
         from .scenario import build, check_duration, load_scenario, run_scenario
 
     _latch.check()  # a Ctrl-C during the imports above may have been swallowed by them
@@ -485,74 +484,62 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 f"--html {args.html} is inside --out {out_dir}, which the run replaces; "
                 "set outputs: {html: true} in the scenario to write view.html with the results"
             )
-    # The plots' first worker starts now and imports matplotlib while the run goes on (on
-    # another core; none on one core), the next from the progress callback once it is
-    # ready; all are ended on the way out, whichever way that is.
-    workers = worker_count()  # WMM_PLOT_WORKERS checked, whether or not the run plots
-    with PlotWorkers(workers if sc.outputs.plots else 0) as plot_workers:
-        built = build(sc)  # once: the live view, the checks and the run share it
-        viewer = None
-        callback = None
-        if args.view:
-            from .viz import live_viewer_for_scenario
+    built = build(sc)  # once: the live view, the checks and the run share it
+    viewer = None
+    callback = None
+    if args.view:
+        from .viz import live_viewer_for_scenario
 
-            viewer = live_viewer_for_scenario(
-                sc,
-                built,
-                wait=False if args.wait is None else args.wait,
-                open_browser=args.open_browser,
-            )
-            print(f"live view: {viewer.url}", file=sys.stderr)
-            callback = viewer.callback
-        bar = ProgressBar(f"{sc.name} ", enabled=not args.quiet)
-
-        def progress(t: float, duration: float) -> None:
-            _latch.check()
-            plot_workers.poll()  # the next plot worker, once the one before is ready
-            bar(t, duration)
-
-        try:
-            outcome = run_scenario(
-                sc, progress=progress, callback=callback, duration=args.duration, built=built
-            )
-        finally:
-            bar.close()
-            if viewer is not None:
-                viewer.close()
-        _latch.check()
-        _collect_no_more()
-        s = outcome.summary
-        # The verdict before the files: the eight figures are a third of the paper's run on
-        # one core (issue 13); where the results went, once they are there. A stdout that
-        # takes nothing (a closed pipe, a full device) does not cost the results: they are
-        # written all the same, and a success ends with EXIT_OUTPUT.
-        try:
-            print(s.verdict(), flush=True)
-            told = True
-        except OSError:
-            told = False
-        html_writer = None
-        if args.html or sc.outputs.html:
-            from .viz import html_writer_for_outcome
-
-            html_writer = html_writer_for_outcome(outcome)
-        save_outcome(
-            outcome,
-            out_dir,
-            html_writer=html_writer if sc.outputs.html else None,
-            plot_workers=plot_workers if plot_workers.count else None,
+        viewer = live_viewer_for_scenario(
+            sc,
+            built,
+            wait=False if args.wait is None else args.wait,
+            open_browser=args.open_browser,
         )
-        if html is not None:
-            html_writer(html)
-            print(f"animation: {html}", file=sys.stderr)
-        if told:
-            print(f"  results in {out_dir}")
-        _say_why_python(args.quiet)
-        if s.diverged:
-            return EXIT_SIM
-        if not s.success:
-            return EXIT_FAILED
-        return EXIT_OK if told else EXIT_OUTPUT
+        print(f"live view: {viewer.url}", file=sys.stderr)
+        callback = viewer.callback
+    bar = ProgressBar(f"{sc.name} ", enabled=not args.quiet)
+
+    def progress(t: float, duration: float) -> None:
+        _latch.check()
+        bar(t, duration)
+
+    try:
+        outcome = run_scenario(
+            sc, progress=progress, callback=callback, duration=args.duration, built=built
+        )
+    finally:
+        bar.close()
+        if viewer is not None:
+            viewer.close()
+    _latch.check()
+    _collect_no_more()
+    s = outcome.summary
+    # The verdict before the files (the figures take a while); where the results went, once
+    # they are there. A stdout that takes nothing (a closed pipe, a full device) does not
+    # cost the results: they are written all the same, and a success ends with EXIT_OUTPUT.
+    try:
+        print(s.verdict(), flush=True)
+        told = True
+    except OSError:
+        told = False
+    html_writer = None
+    if args.html or sc.outputs.html:
+        from .viz import html_writer_for_outcome
+
+        html_writer = html_writer_for_outcome(outcome)
+    save_outcome(outcome, out_dir, html_writer=html_writer if sc.outputs.html else None)
+    if html is not None:
+        html_writer(html)
+        print(f"animation: {html}", file=sys.stderr)
+    if told:
+        print(f"  results in {out_dir}")
+    _say_why_python(args.quiet)
+    if s.diverged:
+        return EXIT_SIM
+    if not s.success:
+        return EXIT_FAILED
+    return EXIT_OK if told else EXIT_OUTPUT
 
 
 def _say_why_python(quiet: bool) -> None:

@@ -158,68 +158,6 @@ def _bytecode_note() -> str:
     )
 
 
-def _plot_worker_rows(robot: Robot, quick: bool) -> list[BenchResult]:
-    """``wmm run`` on every core this process may use, with its plot worker
-    (:mod:`wmm.results.plot_workers`) and without, alternating (``quick``: one pair, else
-    two; the least of each): the plots drawn beside the run, where a second core is free."""
-    from ..results.plot_workers import ENV, worker_count
-
-    if ENV in os.environ:
-        return []  # the user's count, not the default's: nothing to compare
-    workers = worker_count()
-    if workers == 0:
-        return [
-            BenchResult(
-                "end-to-end",
-                robot.name,
-                "wmm run, plots in a worker",
-                float("nan"),
-                "s",
-                note="not run: one core here (the plot worker needs a second)",
-            )
-        ]
-    times: dict[str, list[float]] = {"with": [], "without": []}
-    with tempfile.TemporaryDirectory(prefix="wmm-bench-") as tmp:
-        for i in range(1 if quick else 2):
-            for label, env in (("without", {ENV: "0"}), ("with", None)):
-                wall, _, proc, _ = _time_cli(f"{tmp}/{label}{i}", env)
-                if proc.returncode != 0:
-                    return [
-                        BenchResult(
-                            "end-to-end",
-                            robot.name,
-                            f"wmm run, plots {label} a worker",
-                            wall,
-                            "s",
-                            note=f"failed (exit {proc.returncode}): {proc.stdout.strip()[-200:]}",
-                        )
-                    ]
-                times[label].append(wall)
-    with_, without = min(times["with"]), min(times["without"])
-    n = len(times["with"])
-    return [
-        BenchResult(
-            "end-to-end",
-            robot.name,
-            "wmm run, plots in the wmm process",
-            without,
-            "s",
-            note=f"{ENV}=0, every core this process may use; the least of {n}",
-        ),
-        BenchResult(
-            "end-to-end",
-            robot.name,
-            f"wmm run, plots in {workers} worker(s)",
-            with_,
-            "s",
-            without,
-            with_ / without,
-            f"the default on {os.cpu_count()} cores: the workers import matplotlib during the "
-            f"run, one after the other; the least of {n}, alternating with the row above",
-        ),
-    ]
-
-
 def bench_end_to_end(robot: Robot, quick: bool = False) -> list[BenchResult]:
     """The paper's scenario, end to end and by phase, against its bare floor (the paper's
     robot only: for another robot, no rows)."""
@@ -238,7 +176,7 @@ def bench_end_to_end(robot: Robot, quick: bool = False) -> list[BenchResult]:
         ]
     with on_one_core() as core:
         rows = _bench(robot, quick, core)
-    return rows + _plot_worker_rows(robot, quick)
+    return rows
 
 
 def _bench(robot: Robot, quick: bool, core: int | None) -> list[BenchResult]:

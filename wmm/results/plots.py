@@ -104,8 +104,8 @@ class PlotData:
 
 def _shape(ob) -> SimpleNamespace:
     """What the plots read of an obstacle: its kind (the class's name) and its dataclass
-    fields (another class's attributes), a mesh's hull as its vertices only. Plain values, so plot data pickles into a
-    process that has not imported :mod:`wmm.collision` (:mod:`wmm.results.plot_workers`)."""
+    fields (another class's attributes), a mesh's hull as its vertices only: plain values,
+    so the plots do not depend on :mod:`wmm.collision`."""
     if isinstance(ob, SimpleNamespace) and hasattr(ob, "kind"):
         return ob
     if dataclasses.is_dataclass(ob):
@@ -314,9 +314,8 @@ def _left_margin(fig, ax, least: float) -> float:
 
 def write_plots(out_dir: Path, d: PlotData, names: Sequence[str] = PLOT_FILES) -> list[Path]:
     """Write the files ``names`` (of :data:`PLOT_FILES`, all by default) into ``out_dir``;
-    return their paths, in the order of ``names``. Each figure is drawn on its own, so a
-    part of them can be drawn in another process (:mod:`wmm.results.plot_workers`) with the
-    same pixels.
+    return their paths, in the order of ``names``. Each figure is drawn on its own: a part
+    of them has the same pixels as when all are drawn.
 
     Raises:
         ValueError: a name not in :data:`PLOT_FILES`.

@@ -66,48 +66,30 @@ def plot_data(outcome) -> PlotData:
     )
 
 
-def save_outcome(outcome, out_dir: str | Path, html_writer=None, plot_workers=None) -> Path:
+def save_outcome(outcome, out_dir: str | Path, html_writer=None) -> Path:
     """Write a run's results into ``out_dir`` (replacing it), all or nothing.
 
     Args:
         outcome: a :class:`~wmm.scenario.RunOutcome`.
         out_dir: the results folder.
         html_writer: ``write(path)`` for view.html, or None.
-        plot_workers: a :class:`~wmm.results.plot_workers.PlotWorkers` that draws the
-            plots while the other files are written, or None: drawn here, last.
     """
     sc = outcome.scenario
     with atomic_output_dir(out_dir) as tmp:
-        try:
-            if sc.outputs.plots and plot_workers is not None:
-                plot_workers.submit(tmp, plot_data(outcome))
-            _write_files(outcome, tmp, html_writer, plot_workers)
-        except BaseException:
-            if plot_workers is not None:
-                plot_workers.close()  # before the staging folder goes: none writes into it
-            raise
-    return Path(out_dir).resolve()
-
-
-def _write_files(outcome, tmp: Path, html_writer, plot_workers) -> None:
-    """The files of :func:`save_outcome` into its staging folder ``tmp``."""
-    sc = outcome.scenario
-    write_json(tmp / "summary.json", outcome.summary.to_json())
-    write_json(tmp / "scenario.json", run_record(outcome))
-    if sc.path is not None:
-        shutil.copyfile(sc.path, tmp / "scenario.yaml")
-    if sc.outputs.csv:
-        write_trajectory_csv(
-            tmp / "trajectory.csv",
-            outcome.built.robot,
-            outcome.trajectory,
-            outcome.clearance,
-            outcome.ground_clearance,
-        )
-    if sc.outputs.plots:
-        if plot_workers is not None:
-            plot_workers.collect()
-        else:
+        write_json(tmp / "summary.json", outcome.summary.to_json())
+        write_json(tmp / "scenario.json", run_record(outcome))
+        if sc.path is not None:
+            shutil.copyfile(sc.path, tmp / "scenario.yaml")
+        if sc.outputs.csv:
+            write_trajectory_csv(
+                tmp / "trajectory.csv",
+                outcome.built.robot,
+                outcome.trajectory,
+                outcome.clearance,
+                outcome.ground_clearance,
+            )
+        if sc.outputs.plots:
             write_plots(tmp, plot_data(outcome))
-    if html_writer is not None:
-        html_writer(tmp / "view.html")
+        if html_writer is not None:
+            html_writer(tmp / "view.html")
+    return Path(out_dir).resolve()
