@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import gc
 import json
 import logging
 import os
@@ -425,48 +424,13 @@ def _cmd_schema(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-#: Whether this process is the ``wmm`` program (``wmm.__main__.run`` sets it): then
-#: :func:`_imports` freezes what the imports made.
-PROGRAM = False
-
-
-def _collect_no_more() -> None:
-    """In the ``wmm`` program, no cyclic garbage collection from here to its end: the files
-    and plots make matplotlib's short-lived cycles, 0.06-0.09 s of collections in a run of
-    the paper's scenario (docs/performance.md, run 16), and the process ends after them
-    without a collection anyway (``wmm.__main__._exit``). Not where ``main()`` is called
-    from Python: its caller's garbage would wait."""
-    if PROGRAM:
-        gc.disable()
-
-
-@contextlib.contextmanager
-def _imports():
-    """A command's imports with the cyclic garbage collector paused and, in the ``wmm``
-    program, the objects they made frozen after (``gc.freeze``: left out of every later
-    collection). The 120,000 objects of the imports are not garbage, but each full
-    collection during the run scanned them all again: 0.12 s of collections in a run of the
-    paper's scenario, 0.05 s with this (docs/performance.md, run 15). Not where ``main()``
-    is called from Python: a freeze also keeps the garbage not yet collected, for good."""
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if PROGRAM:
-            gc.freeze()
-        if enabled:
-            gc.enable()
-
-
 def _cmd_run(args: argparse.Namespace) -> int:
-    with _imports():
-        from pathlib import Path
+    from pathlib import Path
 
-        from .atomic import check_output_file
-        from .progress import ProgressBar
-        from .results import check_output_dir, save_outcome
-        from .scenario import build, check_duration, load_scenario, run_scenario
+    from .atomic import check_output_file
+    from .progress import ProgressBar
+    from .results import check_output_dir, save_outcome
+    from .scenario import build, check_duration, load_scenario, run_scenario
 
     _latch.check()  # a Ctrl-C during the imports above may have been swallowed by them
     _needs(args, "view")
@@ -513,7 +477,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if viewer is not None:
             viewer.close()
     _latch.check()
-    _collect_no_more()
     s = outcome.summary
     # The verdict before the files (the figures take a while); where the results went, once
     # they are there. A stdout that takes nothing (a closed pipe, a full device) does not

@@ -1,131 +1,84 @@
-"""How the ``wmm`` program ends (``wmm.__main__._exit``) and the run command's imports
-(``wmm.cli._imports``): what ``sys.exit`` would do, without the interpreter's teardown."""
+"""How the ``wmm`` program ends: ``sys.exit`` with the command's code, 120 for a success
+whose output could not be written, and the garbage collector left as Python has it."""
 
 from __future__ import annotations
 
-import gc
+import os
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
+
+import pytest
 
 
-def _program(body: str) -> subprocess.CompletedProcess:
+def _wmm(args: list[str], **kwargs) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-c", textwrap.dedent(body)],
-        capture_output=True,
-        text=True,
-        timeout=120,
+        [sys.executable, "-m", "wmm", *args], capture_output=True, text=True, timeout=120, **kwargs
     )
 
 
-def test_exit_runs_the_atexit_handlers_flushes_and_keeps_the_code():
-    proc = _program(
-        """
-        import atexit, sys
-        from wmm.__main__ import _exit
-        atexit.register(lambda: print("handler ran"))
-        sys.stdout.write("buffered, no newline")
-        _exit(3)
-        """
-    )
-    assert proc.returncode == 3, proc
-    assert proc.stdout == "buffered, no newlinehandler ran\n", proc
+def test_the_programs_code_is_the_commands():
+    assert _wmm(["--version"]).returncode == 0
+    proc = _wmm(["info", "no-such-file.urdf"])
+    assert proc.returncode == 2 and proc.stderr.startswith("wmm: error: "), proc
+    assert _wmm(["no-such-command"]).returncode == 2
 
 
-def test_exit_waits_for_a_running_thread_as_the_interpreter_does():
-    # The thread prints a second after it starts, long after the main thread has called
-    # _exit: only an exit that joins it (the interpreter's own, which _exit leaves the end
-    # to while such a thread runs) shows its line. (A main thread slower than that to reach
-    # _exit would let the line through whatever _exit does: the test cannot fail by load.)
-    proc = _program(
-        """
-        import threading, time
-        from wmm.__main__ import _exit
-        def work():
-            time.sleep(1.0)
-            print("thread finished", flush=True)
-        threading.Thread(target=work).start()
-        _exit(4)
-        """
-    )
-    assert proc.returncode == 4, proc
-    assert proc.stdout == "thread finished\n", proc
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full here")
+def test_a_success_whose_output_cannot_be_written_is_120_and_says_nothing_more():
+    """stdout on /dev/full: the flush at the end fails; 120 (Python's own code for it) and
+    no "Exception ignored" on stderr from the interpreter's last flush. (Buffered: argparse
+    drops a failed write of the version itself.)"""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run(
+            [sys.executable, "-m", "wmm", "--version"],
+            stdout=full,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+            timeout=120,
+        )
+    assert proc.returncode == 120 and proc.stderr == "", proc
 
 
-def test_a_failed_flush_exits_with_120_as_cpython_does():
-    proc = _program(
-        """
-        import sys
-        from wmm.__main__ import _exit
-        class Broken:
-            def write(self, s): return len(s)
-            def flush(self): raise BrokenPipeError(32, "Broken pipe")
-        sys.stdout = Broken()
-        _exit(0)
-        """
-    )
-    assert proc.returncode == 120, proc
+def test_a_failed_command_keeps_its_code_when_stdout_takes_nothing():
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run(
+            [sys.executable, "-m", "wmm", "info", "no-such-file.urdf"],
+            stdout=full,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=120,
+        )
+    assert proc.returncode == 2 and proc.stderr.startswith("wmm: error: "), proc
 
 
-def test_run_imports_pause_the_collector_and_freeze_what_they_made_in_the_program(monkeypatch):
-    import wmm.cli as cli
-
-    before = gc.get_freeze_count()
-    assert gc.isenabled()
-    with cli._imports():  # main() called from Python: paused, nothing frozen
-        assert not gc.isenabled()
-        made = [[] for _ in range(100)]  # objects the collector tracks
-    assert gc.isenabled()
-    assert gc.get_freeze_count() == before
-    monkeypatch.setattr(cli, "PROGRAM", True)  # the wmm program
-    with cli._imports():
-        more = [[] for _ in range(100)]
-    assert gc.get_freeze_count() >= before + len(made) + len(more)
-    gc.unfreeze()  # the suite's own objects back into the collections
-    gc.disable()
-    with cli._imports():
-        pass
-    assert not gc.isenabled()  # a collector the caller had paused stays paused
-    gc.enable()
-    gc.unfreeze()
-
-
-def test_the_program_marks_itself_and_main_from_python_does_not():
-    proc = _program(
-        """
-        import atexit, sys
-        import wmm.cli as cli
-        assert cli.main(["--version"]) == 0 and cli.PROGRAM is False
-        atexit.register(lambda: print("program:", cli.PROGRAM))
-        sys.argv = ["wmm", "--version"]
-        from wmm.__main__ import run
-        run()
-        """
-    )
-    assert proc.returncode == 0, proc
-    assert proc.stdout.endswith("program: True\n"), proc
-
-
-def test_a_run_collects_no_more_after_the_simulation_in_the_program_only(tmp_path):
-    """``wmm run`` writes its files and plots without cyclic collections in the program (it
-    ends without one anyway); ``main()`` from Python leaves the collector as it found it."""
+def test_a_run_leaves_the_collector_as_python_has_it(tmp_path):
+    """Nothing frozen, the collector on, after ``wmm run`` in the program (atexit handlers
+    run after it) and after ``main()`` called from Python."""
     from helpers import free_scenario_text
 
     scenario = tmp_path / "free.yaml"
-    scenario.write_text(free_scenario_text(extra="simulation: {duration: 0.2}\n"))
-    proc = _program(
-        f"""
+    scenario.write_text(
+        free_scenario_text(extra="simulation: {duration: 0.2}\noutputs: {plots: false}\n")
+    )
+    code = f"""
         import atexit, gc, sys
         import wmm.cli as cli
         run = ["run", {str(scenario)!r}, "--quiet", "--out"]
         cli.main([*run, {str(tmp_path / "a")!r}])
-        print("from Python:", gc.isenabled())
-        atexit.register(lambda: print("program:", gc.isenabled()))
+        print("from Python:", gc.isenabled(), gc.get_freeze_count())
+        atexit.register(lambda: print("program:", gc.isenabled(), gc.get_freeze_count()))
         sys.argv = ["wmm", *run, {str(tmp_path / "b")!r}]
         from wmm.__main__ import run
         run()
         """
+    proc = subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, timeout=300
     )
     assert proc.returncode in (0, 1), proc  # the goal is not reached in 0.2 s: exit 1
-    assert "from Python: True\n" in proc.stdout and proc.stdout.endswith("program: False\n"), proc
+    assert "from Python: True 0\n" in proc.stdout, proc
+    assert proc.stdout.endswith("program: True 0\n"), proc
     assert (tmp_path / "b" / "summary.json").is_file()
