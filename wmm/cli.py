@@ -1,19 +1,11 @@
 """The ``wmm`` command line.
 
-Exit codes (docs/cli.md):
+Exit codes: :data:`EXIT_CODES` (``wmm --help`` and every command's ``--help`` list them;
+docs/cli.md). An interrupted ``wmm`` process ends by SIGINT after its message, as a shell
+expects (``$?`` is 130; Python's ``subprocess`` reports -2), whenever the signal lands;
+:func:`main` called in-process returns 130.
 
-* 0: success;
-* 1: the run finished but missed its goal (``success: false`` in summary.json);
-* 2: bad input: usage, a malformed or inconsistent scenario, a missing file,
-  an unreachable target;
-* 3: the simulation stopped abnormally (diverged, NaN, singular mass matrix);
-* 4: an internal error (a bug: please report it with ``--debug`` output);
-* 5: the results could not be written (a full disk, an I/O error): the
-  environment, not the input; nothing half-written is left behind;
-* 130: interrupted (Ctrl-C); nothing half-written is left behind. The ``wmm``
-  process itself ends by SIGINT after its message, as a shell expects (``$?`` is
-  130; Python's ``subprocess`` reports -2), whenever the signal lands;
-  :func:`main` called in-process returns 130.
+``--debug``, ``-q/--quiet`` and ``-v/--verbose`` are accepted before and after the command.
 
 Only this module parses arguments; every command is a function of ``argv`` so
 that tests call :func:`main` directly as well as through a subprocess.
@@ -27,7 +19,8 @@ import json
 import logging
 import os
 import sys
-from collections.abc import Sequence
+import textwrap
+from collections.abc import Callable, Sequence
 
 from . import __version__
 from .errors import WmmError, WriteError
@@ -36,6 +29,7 @@ from .interrupt import latch as _latch
 
 __all__ = [
     "EXIT_BAD_INPUT",
+    "EXIT_CODES",
     "EXIT_FAILED",
     "EXIT_INTERNAL",
     "EXIT_INTERRUPTED",
@@ -56,6 +50,21 @@ EXIT_WRITE = 5
 #: Python's own exit code for a failed flush at the end (wmm.__main__).
 EXIT_OUTPUT = 120
 
+#: Every exit code of ``wmm`` and what it means: the one list, shown by every ``--help``.
+EXIT_CODES: dict[int, str] = {
+    EXIT_OK: "success",
+    EXIT_FAILED: "the run finished but missed its goal (success: false in summary.json)",
+    EXIT_BAD_INPUT: "bad input: usage, a malformed or inconsistent scenario, a missing file, "
+    "an unreachable target",
+    EXIT_SIM: "the simulation stopped abnormally (diverged, NaN, singular mass matrix)",
+    EXIT_INTERNAL: "an internal error (a bug: please report it with the --debug output)",
+    EXIT_WRITE: "the results could not be written (a full disk, an I/O error); nothing "
+    "half-written is left behind",
+    EXIT_OUTPUT: "the command succeeded but its output could not be written (a closed pipe, "
+    "a full device)",
+    EXIT_INTERRUPTED: "interrupted (Ctrl-C); nothing half-written is left behind",
+}
+
 #: [s] how long ``--wait`` waits for a browser when no time is given.
 DEFAULT_WAIT = 120.0
 
@@ -63,12 +72,66 @@ DEFAULT_WAIT = 120.0
 log = logging.getLogger("wmm")
 
 
+def _exit_codes_help() -> str:
+    """The epilog of every ``--help``: :data:`EXIT_CODES`, one item each."""
+    items = (
+        textwrap.fill(what, 78, initial_indent=f"  {code:>3}  ", subsequent_indent=" " * 7)
+        for code, what in EXIT_CODES.items()
+    )
+    return "exit codes:\n" + "\n".join(items)
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse that exits with :data:`EXIT_BAD_INPUT` (argparse's own code is also 2)."""
+    """argparse that exits with :data:`EXIT_BAD_INPUT` (argparse's own code is also 2), and
+    whose help keeps the lines of its epilog (the exit codes, one a line; the description
+    is wrapped here, once).
+
+    Args:
+        more_help: text put before the exit codes in the help, computed when the help is
+            shown (``wmm bench``'s sections: its modules are imported only then).
+    """
+
+    def __init__(self, *args, more_help: Callable[[], str] | None = None, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        if kwargs.get("description"):
+            kwargs["description"] = textwrap.fill(kwargs["description"], 78)
+        super().__init__(*args, **kwargs)
+        self._more_help = more_help
+
+    def format_help(self) -> str:
+        if self._more_help is not None:
+            self.epilog = f"{self._more_help()}\n\n{_exit_codes_help()}"
+        return super().format_help()
 
     def error(self, message: str):  # pragma: no cover - argparse calls sys.exit
         self.print_usage(sys.stderr)
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def _add_common_args(p: argparse.ArgumentParser, default) -> None:
+    """``--debug``, ``-q``, ``-v``: on the top parser with their defaults, on every command's
+    with ``argparse.SUPPRESS`` (given there, they set the value; not given, they leave the
+    top parser's), so that both ``wmm -q run X`` and ``wmm run X -q`` work."""
+    g = p.add_argument_group("output")
+    g.add_argument(
+        "--debug", action="store_true", default=default, help="show tracebacks and debug logs"
+    )
+    g.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        default=default,
+        help="no progress bar, no start line, no warnings (errors only)",
+    )
+    g.add_argument(
+        "-v", "--verbose", action="store_true", default=default, help="also the info logs"
+    )
+
+
+def _bench_sections_help() -> str:
+    from .bench import SECTIONS  # imports the benchmarks: only for this help
+
+    return "sections (--section NAME):\n" + "\n".join(f"  {name}" for name in SECTIONS)
 
 
 def _add_robot_args(p: argparse.ArgumentParser) -> None:
@@ -82,11 +145,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="wmm",
         description="Plan and control wheeled mobile manipulators (IMECE2014-38639 on Pinocchio).",
-        epilog="Exit codes: 0 ok, 1 goal missed, 2 bad input, 3 simulation stopped, 4 internal error, "
-        "130 interrupted.",
     )
     parser.add_argument("--version", action="version", version=f"wmm {__version__}")
-    parser.add_argument("--debug", action="store_true", help="show tracebacks and debug logs")
+    _add_common_args(parser, False)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     p_info = sub.add_parser(
@@ -115,7 +176,6 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="simulated time [s] (overrides the file)",
     )
-    p_run.add_argument("--quiet", action="store_true", help="no progress bar")
     p_run.add_argument(
         "--view",
         action="store_true",
@@ -227,7 +287,6 @@ def build_parser() -> argparse.ArgumentParser:
     p_sweep.add_argument(
         "--retry-failed", action="store_true", help="run again the runs that ended in an error"
     )
-    p_sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     p_sweep.set_defaults(func=_cmd_sweep)
 
     p_bench = sub.add_parser(
@@ -235,6 +294,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the benchmarks",
         description="Time wmm's hot paths "
         "against the bare Pinocchio calls they make, in the same run.",
+        more_help=_bench_sections_help,
     )
     p_bench.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p_bench.add_argument(
@@ -248,6 +308,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--quick", action="store_true", help="fewer repetitions (for a smoke test)"
     )
     p_bench.set_defaults(func=_cmd_bench)
+    parser.epilog = _exit_codes_help()
+    for p in dict.fromkeys([*sub.choices.values(), *scenes_sub.choices.values()]):
+        _add_common_args(p, argparse.SUPPRESS)
+        p.epilog = p.epilog or _exit_codes_help()
     return parser
 
 
@@ -270,12 +334,35 @@ def _main(argv: Sequence[str] | None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, usage errors
         return int(exc.code or 0)
-    logging.basicConfig(
-        level=logging.DEBUG if args.debug else logging.WARNING,
-        format="%(levelname)s %(name)s: %(message)s",
+    if args.quiet and args.verbose:
+        parser.print_usage(sys.stderr)
+        print("wmm: error: -q/--quiet and -v/--verbose: choose one", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    level = (
+        logging.DEBUG
+        if args.debug
+        else logging.INFO
+        if args.verbose
+        else logging.ERROR
+        if args.quiet
+        else logging.WARNING
     )
+    logging.basicConfig(format="%(levelname)s %(name)s: %(message)s")
+    root = logging.getLogger()
+    before = root.level
+    root.setLevel(level)
+    logging.captureWarnings(True)  # Python's warnings too: once per place, silenced by -q
     if not args.debug:  # its parse errors reach the user as one wmm: error: line
         logging.getLogger("yourdfpy").setLevel(logging.CRITICAL)
+    try:
+        return _dispatch(parser, args)
+    finally:  # main() called from Python leaves logging as it found it
+        root.setLevel(before)
+        logging.captureWarnings(False)
+
+
+def _dispatch(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+    """Run the command of ``args``; its exit code, its errors mapped to theirs."""
     if args.command is None:
         parser.print_help()
         return EXIT_BAD_INPUT
@@ -425,6 +512,8 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    if not args.quiet:  # at once: the imports and the checks below take seconds
+        print(f"wmm run {args.scenario}: loading ...", file=sys.stderr, flush=True)
     from pathlib import Path
 
     from .atomic import check_output_file
@@ -468,12 +557,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         _latch.check()
         bar(t, duration)
 
+    outcome = None
     try:
         outcome = run_scenario(
             sc, progress=progress, callback=callback, duration=args.duration, built=built
         )
     finally:
-        bar.close()
+        # a run that ended before its duration says why beside the bar (its first clause)
+        bar.close(None if outcome is None else outcome.summary.reason.split(":")[0])
         if viewer is not None:
             viewer.close()
     _latch.check()

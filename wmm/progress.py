@@ -49,7 +49,8 @@ class ProgressBar:
             desc=self._label.rstrip(),
             file=stream if tty else _Lines(stream),
             mininterval=interval if tty else 5.0,
-            bar_format="{desc} [{bar:30}] {percentage:5.1f}% t = {n:6.1f}/{total:g} s  wall {elapsed}",
+            bar_format="{desc} [{bar:30}] {percentage:5.1f}% t = {n:6.1f}/{total:g} s  wall "
+            "{elapsed}{postfix}",
             ascii=" #",
             leave=True,
         )
@@ -65,9 +66,17 @@ class ProgressBar:
         if force:
             bar.refresh()
 
-    def close(self) -> None:
-        """Draw the last state and end the line."""
+    def close(self, stopped: str | None = None) -> None:
+        """Draw the last state and end the line. A bar short of its total ends with
+        ``stopped``, why the run ended early (e.g. ``goal reached at t = 42.7 s``), so that
+        it does not read as a stall.
+
+        Args:
+            stopped: why the run ended, or None.
+        """
         if self._bar is not None:
+            if stopped and self._bar.n < self._bar.total:
+                self._bar.set_postfix_str(stopped, refresh=False)
             self._bar.close()
             self._bar = None
 
