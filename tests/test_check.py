@@ -87,3 +87,21 @@ def test_self_distance_is_positive_when_apart(paper_robot, rng):
     assert closest is not None and closest.distance > 0.1
     assert sc.contacts(q) == []
     assert np.isfinite(closest.distance)
+
+
+# ------------------------------------------------------------------------ wmm check
+def test_wmm_check_exit_codes(repo, panda_on_paper, capsys):
+    """0 when every check passes (the paper's robot), 1 when one warns (the Panda at its
+    folded zero posture), 2 for a base that is not a differential drive (TIAGo Pro)."""
+    from wmm.cli import main
+
+    assert main(["check", str(repo / "urdf" / "wmm.urdf")]) == 0
+    assert "=> pass" in capsys.readouterr().out
+    assert main(["check", str(panda_on_paper.urdf.path), "--json"]) == 1
+    import json
+
+    data = json.loads(capsys.readouterr().out)
+    assert data["status"] == "warn"
+    assert main(["check", "example-robot-data:tiago_pro_description/robots/tiago_pro.urdf"]) == 2
+    assert "not a differential drive" in capsys.readouterr().err
+    assert main(["check", str(repo / "urdf" / "wmm.urdf"), "--srdf", "/nonexistent.srdf"]) == 2

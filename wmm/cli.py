@@ -160,6 +160,21 @@ def build_parser() -> argparse.ArgumentParser:
     p_info.add_argument("--json", action="store_true", help="print JSON instead of text")
     p_info.set_defaults(func=_cmd_info)
 
+    p_check = sub.add_parser(
+        "check",
+        help="check a robot before running it (URDF)",
+        description="Everything to know about a robot before running it: the drive found, "
+        "the end-effector and its likeliest candidates, position/velocity/effort limits, "
+        "inertias, the task Jacobian against finite differences, Eq. (5), passivity "
+        "(M_dot - 2C skew), self-collision at the neutral posture and the SRDF's named "
+        "postures, mass and centre of mass. Exit 0: every check passes; 1: a check warns "
+        "or fails; 2: the URDF cannot be loaded as a mobile manipulator.",
+    )
+    _add_robot_args(p_check)
+    p_check.add_argument("--srdf", help="SRDF file: disabled collision pairs, named postures")
+    p_check.add_argument("--json", action="store_true", help="print JSON instead of text")
+    p_check.set_defaults(func=_cmd_check)
+
     p_run = sub.add_parser(
         "run",
         help="run a scenario file",
@@ -413,6 +428,16 @@ def _load_robot(args: argparse.Namespace):
     return Robot.from_urdf(
         args.urdf, wheels=args.wheels, ee_frame=args.ee_frame, lookahead=args.lookahead
     )
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from .check import check_robot
+
+    if args.srdf is not None and not os.path.isfile(args.srdf):
+        raise WmmError(f"--srdf {args.srdf}: no such file")
+    report = check_robot(_load_robot(args), srdf=args.srdf)
+    print(json.dumps(report.as_dict(), indent=2) if args.json else report.text())
+    return EXIT_OK if report.status == "pass" else EXIT_FAILED
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
