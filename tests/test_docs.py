@@ -239,7 +239,7 @@ def test_the_site_builds_with_warnings_as_errors(tmp_path):
         importlib.util.find_spec("mkdocs") is None
         or importlib.util.find_spec("mkdocstrings") is None
     ):
-        pytest.skip('mkdocs is not installed (pip install ".[docs]")')
+        pytest.fail('mkdocs is not installed: pip install ".[test]" installs it (the docs extra)')
     proc = subprocess.run(
         [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
         cwd=REPO,

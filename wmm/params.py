@@ -412,7 +412,7 @@ class PlannerParams:
             planner period.
         singular_rate: [1/s] the largest rate of decrease of the manipulability at the
             zone's edge. 0.05: the rate measured where a generated scene's arm fell
-            through 0.05 to 0.0006 (scene_paper_20261218_037, about 0.056/s), so the
+            through 0.05 to 0.0006 in a generated benchmark scene (about 0.056/s), so the
             damper brakes that fall and leaves the slower changes of a passage alone.
     """
 

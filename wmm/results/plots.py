@@ -25,7 +25,7 @@ __all__ = ["PLOT_FILES", "PlotData", "agg_pyplot", "write_plots"]
 
 #: ``Figure.subplots_adjust`` margins [fraction of the figure] of the time plots (7 x 4 in),
 #: Fig. 7 (7 x 6 in, equal axes) and Fig. 5 (3-D). Not ``tight_layout``: that draws every
-#: text once more to measure it, a quarter of the plots' time (issue 13). The left margin
+#: text once more to measure it, a quarter of the plots' time. The left margin
 #: is the least of these; :func:`_left_margin` widens it for long tick labels
 #: (tests/results/test_plots.py checks that no text leaves the figure).
 _MARGINS = {
@@ -333,7 +333,7 @@ def write_plots(out_dir: Path, d: PlotData, names: Sequence[str] = PLOT_FILES) -
             margins["left"] = _left_margin(fig, fig.axes[0], margins["left"])
         fig.subplots_adjust(**margins)
         # zlib level 1: the same pixels (PNG is lossless), 7 % larger files, a sixth of the
-        # plots' time less than the default level 6 (issue 13)
+        # plots' time less than the default level 6
         fig.savefig(p, dpi=110, pil_kwargs={"compress_level": 1})
         plt.close(fig)
         paths.append(p)

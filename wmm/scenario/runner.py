@@ -143,7 +143,7 @@ def _route_planner(sc: Scenario, b: Built) -> RoutePlanner:
 
 
 def _plan_route(sc: Scenario, b: Built, planner: RoutePlanner, goal_platform: np.ndarray):
-    """The route from the desired start's platform point to its goal placement (issue 12);
+    """The route from the desired start's platform point to its goal placement;
     ``ScenarioError`` (exit 2) where there is none."""
     from ..planning.route import NoRouteError
 
