@@ -174,7 +174,7 @@ def test_a_run_wmm_records_again_replaces_only_its_own_record(fake, spec_dir, tm
 # ------------------------------------------------------------ sweep: links
 @pytest.mark.parametrize(
     "name",
-    ["report.md", "runs.csv", "sweep.json", "time_to_goal.png", ".wmm-sweep.json",
+    ["report.md", "runs.csv", "sweep.json", "cdf_time_to_goal_s.png", ".wmm-sweep.json",
      ".wmm-sweep.lock", "runs", "runs/KEY"],
 )  # fmt: skip
 @pytest.mark.parametrize("command", ["sweep", "report"])

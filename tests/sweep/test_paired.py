@@ -270,7 +270,9 @@ def test_cdf_plots_are_the_same_bytes_each_time():
 
 
 def test_markdown_numbers_to_three_digits_and_p_values():
-    assert [paired._num(x) for x in (0.0012345, 96.0, 0.17, 1552.4, -2.48e-5, 0.0, math.nan)] == [
+    assert [
+        paired.fmt_number(x) for x in (0.0012345, 96.0, 0.17, 1552.4, -2.48e-5, 0.0, math.nan)
+    ] == [
         "0.00123",
         "96.0",
         "0.170",
@@ -279,7 +281,7 @@ def test_markdown_numbers_to_three_digits_and_p_values():
         "0",
         "n/a",
     ]
-    assert [paired._p(p) for p in (2.3e-5, 0.0386, math.nan)] == ["2.3e-05", "3.9e-02", "n/a"]
+    assert [paired.fmt_p(p) for p in (2.3e-5, 0.0386, math.nan)] == ["2.3e-05", "3.9e-02", "n/a"]
 
 
 def test_the_benchmark_rows():
@@ -324,3 +326,43 @@ def test_the_benchmark_rows():
     (q,) = paired.quantile_table(rows, ["min_manipulability_after_transient"], ["qp"], q=(0.1,))
     column = [float(r["min_manipulability_after_transient"]) for r in rows if r["method"] == "qp"]
     assert q.runs == 250 and q.quantiles == ((0.1, float(np.quantile(column, 0.1))),)
+
+
+def test_the_report_tables_are_the_paired_results():
+    """wmm.sweep.report's sections (report.md, docs/results.md) print paired's numbers: the
+    headline's Wilson interval, the McNemar counts and p, each measure's median difference,
+    interval and Wilcoxon p; a refused run counts as a failure of its scene's robot."""
+    from wmm.sweep import report
+
+    recs = []
+    for i in range(12):
+        recs += [
+            record(i, "a", i < 10, min_manipulability_after_transient=0.10 + 0.01 * i),
+            record(i, "b", i < 3, min_manipulability_after_transient=0.12 + 0.01 * i),
+        ]
+    recs.append(record(12, "a", True))
+    recs.append(record(12, "b", None))  # refused before it started
+    rows = csv_rows(recs)
+    lines = report.sections(rows, ["a", "b"])
+    assert lines[0] == "## Per robot and method"
+    lo, hi = paired.wilson_interval(3, 13)
+    assert any(
+        ln.startswith(
+            f"| wmm | `b` | 13 | 3 (23.1 %) | {paired.fmt_interval(100 * lo, 100 * hi, ' %')} |"
+        )
+        for ln in lines
+    ), lines
+    r = paired.paired_tests(rows, "a", "b")
+    assert (r.success.a_only, r.success.b_only, r.success.neither) == (8, 0, 2)
+    assert f"| `a` | `b` | 13 | 8 | 0 | 3 | 2 | {paired.fmt_p(r.success.pvalue)} |" in lines
+    m = measure(r, "min_manipulability_after_transient")
+    assert m.pairs == 12 and m.median_diff == pytest.approx(0.02)
+    assert any(
+        ln.startswith("| `a` | `b` | smallest arm manipulability")
+        and ln.endswith(
+            f"| {paired.fmt_number(m.median_diff)} | {paired.fmt_interval(m.low, m.high)} "
+            f"| {paired.fmt_p(m.pvalue)} |"
+        )
+        for ln in lines
+    ), lines
+    assert "### Success per robot" not in lines  # one robot: the tables above are its own

@@ -173,6 +173,37 @@ def test_report_is_rebuilt_from_the_runs_alone(tmp_path):
     assert (out / "runs.csv").read_text() == first and (out / "report.md").is_file()
 
 
+def test_report_pairs_the_two_methods_scene_by_scene(tmp_path):
+    """A sweep of two methods on two scenes (one scenario, two seeds): report.md holds the
+    headline table first, then the exact McNemar test of the two methods and, per
+    measure, the Wilcoxon signed-rank test with the median paired difference; every plot
+    of REPORT_FILES is written."""
+    from wmm.sweep import REPORT_FILES, paired
+
+    spec = make_sweep(tmp_path, duration=0.3)
+    out = tmp_path / "out"
+    assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "--quiet"]) == EXIT_OK
+    report = (out / "report.md").read_text()
+    lines = report.splitlines()
+    first_table = next(ln for ln in lines if ln.startswith("| "))
+    assert first_table.startswith("| robot | method | runs | success | 95 % interval |")
+    with (out / "runs.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    s = paired.paired_tests(rows, "paper", "qp").success
+    assert s.pairs == 2
+    mcnemar = "| `paper` | `qp` | 2 | " + f"{s.a_only} | {s.b_only} | {s.both} | {s.neither} | "
+    assert any(ln.startswith(mcnemar) for ln in lines), report
+    assert lines.index("### Success") < lines.index("### Measures")
+    wilcoxon = [ln for ln in lines if ln.startswith("| `paper` | `qp` | ") and " [" in ln]
+    labels = {paired.MEASURES[m].label for m in paired.DEFAULT_MEASURES}
+    assert {ln.split(" | ")[2] for ln in wilcoxon} == labels, report
+    assert "median B - A | 95 % interval | Wilcoxon p |" in report
+    assert "| 10 % | 50 % | 90 % |" in report  # the quantiles
+    for name in REPORT_FILES:
+        assert (out / name).is_file(), name
+    assert (out / "cdf_min_manipulability_after_transient.png").read_bytes()[:4] == b"\x89PNG"
+
+
 def test_an_edited_scenario_is_a_new_run(tmp_path):
     spec = make_sweep(tmp_path)
     keys = {r.key for r in load_sweep(spec).runs}

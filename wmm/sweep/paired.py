@@ -7,7 +7,8 @@ columns of :mod:`wmm.sweep.report`, every value a string).
 
 * :func:`success_table`: per method (and robot, scene kind, or any column) the runs,
   the successes, the rate and its 95 % Wilson score interval (Wilson 1927), from
-  ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``.
+  ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``
+  (:func:`wilson_interval`); :func:`groups` gives the rows of each group.
 * :func:`paired_tests`: on the scenes both methods ran,
 
   - success: the exact McNemar test. Under the null hypothesis that both methods
@@ -33,8 +34,8 @@ columns of :mod:`wmm.sweep.report`, every value a string).
   the others counted in ``not_both_succeeded``.
 * :func:`cdf_plots`: the empirical distribution function per method of each measure,
   one PNG per measure, the same bytes for the same rows.
-* ``markdown_*``: the results as Markdown tables (numbers to 3 significant digits,
-  p-values as ``2.3e-05``).
+* ``markdown_*``: the results as Markdown tables (``fmt_*``: numbers to 3 significant
+  digits, p-values as ``2.3e-05``).
 
 A *scene* is the run's ``source`` (its scenario file, or the generated scene's label
 ``generate(seed=S, robot=R):name``), ``seed`` and ``grid``: runs.csv's ``scenario``
@@ -48,7 +49,7 @@ import io
 import json
 import math
 import re
-from collections import Counter, defaultdict
+from collections import defaultdict
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -70,6 +71,10 @@ __all__ = [
     "SuccessRow",
     "SuccessTable",
     "cdf_plots",
+    "fmt_interval",
+    "fmt_number",
+    "fmt_p",
+    "groups",
     "markdown_mcnemar",
     "markdown_measures",
     "markdown_quantiles",
@@ -80,6 +85,7 @@ __all__ = [
     "scene_kind",
     "scene_of",
     "success_table",
+    "wilson_interval",
 ]
 
 #: A row of runs.csv: column name -> text.
@@ -163,6 +169,7 @@ MEASURES: dict[str, Measure] = {
         _column("ee_path_m", "end-effector path length [m]", "measure_ee_path_m"),
         Measure("torque_peak_norm_Nm", "norm of the joints' peak torques [N m]", _torque_norm),
         _column("wall_time_s", "wall time of the run [s]", "measure_wall_time_s"),
+        _column("ga_calls", "GA calls during the run [-]"),
     )
 }
 
@@ -306,11 +313,34 @@ class SuccessTable(NamedTuple):
     rows: tuple[SuccessRow, ...]
 
 
-def _wilson(k: int, n: int) -> tuple[float, float]:
-    if n == 0:
+def wilson_interval(successes: int, n: int) -> tuple[float, float]:
+    """The 95 % Wilson score interval of the rate ``successes / n`` [-] (Wilson 1927:
+    better than the normal approximation near 0 and 1 and for small samples), from
+    ``scipy.stats.binomtest``; ``(nan, nan)`` for no run."""
+    if n <= 0:
         return math.nan, math.nan
-    ci = stats.binomtest(k, n).proportion_ci(confidence_level=LEVEL, method="wilson")
+    ci = stats.binomtest(successes, n).proportion_ci(confidence_level=LEVEL, method="wilson")
     return float(ci.low), float(ci.high)
+
+
+def groups(
+    rows: Sequence[Row], by: Sequence[str] = ("method",), methods: Sequence[str] | None = None
+) -> dict[tuple[str, ...], list[Row]]:
+    """The rows by group (``by`` and ``methods`` as in :func:`success_table`), the groups
+    in the tables' order: methods in the order given, other values sorted.
+
+    Raises:
+        ComparisonError: ``by`` names no column.
+    """
+    by = tuple(by)
+    if methods is not None:
+        keep = set(methods)
+        rows = [r for r in rows if r["method"] in keep]
+    group_of = _grouper(rows, by)
+    out: dict[tuple[str, ...], list[Row]] = defaultdict(list)
+    for r in rows:
+        out[group_of(r)].append(r)
+    return {g: out[g] for g in sorted(out, key=_sort_key(by, methods))}
 
 
 def success_table(
@@ -327,22 +357,11 @@ def success_table(
     Raises:
         ComparisonError: ``by`` names no column.
     """
-    by = tuple(by)
-    if methods is not None:
-        keep = set(methods)
-        rows = [r for r in rows if r["method"] in keep]
-    group_of = _grouper(rows, by)
-    runs: Counter[tuple[str, ...]] = Counter()
-    wins: Counter[tuple[str, ...]] = Counter()
-    for r in rows:
-        g = group_of(r)
-        runs[g] += 1
-        wins[g] += _success(r)
     out = []
-    for g in sorted(runs, key=_sort_key(by, methods)):
-        n, k = runs[g], wins[g]
-        out.append(SuccessRow(g, n, k, k / n, *_wilson(k, n)))
-    return SuccessTable(by, tuple(out))
+    for g, rs in groups(rows, by, methods).items():
+        n, k = len(rs), sum(1 for r in rs if _success(r))
+        out.append(SuccessRow(g, n, k, k / n, *wilson_interval(k, n)))
+    return SuccessTable(tuple(by), tuple(out))
 
 
 # ------------------------------------------------------------------------------ paired
@@ -635,7 +654,7 @@ def cdf_plots(
         ax.set_ylim(-0.02, 1.02)
         ax.grid(True, alpha=0.3)
         if ax.lines:
-            ax.legend(loc="lower right")
+            ax.legend(loc="best")
         fig.tight_layout()
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})
@@ -646,8 +665,8 @@ def cdf_plots(
 # ----------------------------------------------------------------------------- markdown
 
 
-def _num(x: float) -> str:
-    """3 significant digits; n/a for nan; thousands without an exponent."""
+def fmt_number(x: float) -> str:
+    """A number for a table: 3 significant digits; n/a for nan; thousands without an exponent."""
     if not math.isfinite(x):
         return "n/a"
     if x == 0:
@@ -658,7 +677,8 @@ def _num(x: float) -> str:
     return f"{r:#.3g}".rstrip(".")  # '#': keep the trailing zeros (96.0, 0.170)
 
 
-def _p(p: float) -> str:
+def fmt_p(p: float) -> str:
+    """A p-value for a table: ``2.3e-05``; n/a for nan."""
     return "n/a" if not math.isfinite(p) else f"{p:.1e}"
 
 
@@ -667,10 +687,11 @@ def _cell(text: str) -> str:
     return str(text).replace("|", "\\|")
 
 
-def _interval(lo: float, hi: float, unit: str = "") -> str:
+def fmt_interval(lo: float, hi: float, unit: str = "") -> str:
+    """An interval for a table: ``0.0123 to 0.0456`` (``unit`` appended); n/a if unbounded."""
     if not (math.isfinite(lo) and math.isfinite(hi)):
         return "n/a"
-    return f"{_num(lo)} to {_num(hi)}{unit}"
+    return f"{fmt_number(lo)} to {fmt_number(hi)}{unit}"
 
 
 def markdown_success(table: SuccessTable) -> list[str]:
@@ -686,8 +707,8 @@ def markdown_success(table: SuccessTable) -> list[str]:
                 f"`{_cell(v)}`" if b == "method" else _cell(v)
                 for b, v in zip(table.by, r.group, strict=True)
             )
-            + f" | {r.runs} | {r.successes} | {_num(100 * r.rate)} % | "
-            + _interval(100 * r.low, 100 * r.high, " %")
+            + f" | {r.runs} | {r.successes} | {fmt_number(100 * r.rate)} % | "
+            + fmt_interval(100 * r.low, 100 * r.high, " %")
             + " |"
         )
     return lines
@@ -717,7 +738,7 @@ def markdown_mcnemar(results: Sequence[PairedComparison], group: Sequence[str] =
         s = r.success
         lines.append(
             f"| {cells(r)}`{_cell(r.a)}` | `{_cell(r.b)}` | {s.pairs} | {s.a_only} | {s.b_only} | {s.both} | "
-            f"{s.neither} | {_p(s.pvalue)} |"
+            f"{s.neither} | {fmt_p(s.pvalue)} |"
         )
     return lines
 
@@ -739,9 +760,9 @@ def markdown_measures(results: Sequence[PairedComparison], group: Sequence[str] 
         for m in r.measures:
             lines.append(
                 f"| {cells(r)}`{_cell(r.a)}` | `{_cell(r.b)}` | {_cell(m.label)} | {m.pairs} | "
-                f"{m.missing}, {m.not_both_succeeded} | {m.ties} | {_num(m.median_a)} | "
-                f"{_num(m.median_b)} | {_num(m.median_diff)} | {_interval(m.low, m.high)} | "
-                f"{_p(m.pvalue)} |"
+                f"{m.missing}, {m.not_both_succeeded} | {m.ties} | {fmt_number(m.median_a)} | "
+                f"{fmt_number(m.median_b)} | {fmt_number(m.median_diff)} | {fmt_interval(m.low, m.high)} | "
+                f"{fmt_p(m.pvalue)} |"
             )
     return lines
 
@@ -757,7 +778,7 @@ def markdown_quantiles(table: Sequence[QuantileRow]) -> list[str]:
         label = MEASURES[r.measure].label if r.measure in MEASURES else r.measure
         lines.append(
             f"| {_cell(label)} | `{_cell(r.method)}` | {r.runs} | "
-            + " | ".join(_num(v) for _, v in r.quantiles)
+            + " | ".join(fmt_number(v) for _, v in r.quantiles)
             + " |"
         )
     return lines

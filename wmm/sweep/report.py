@@ -1,27 +1,34 @@
-"""The report of a sweep, from its run records alone: runs.csv, report.md and three plots.
+"""The report of a sweep, from its run records alone: runs.csv, report.md and its plots.
 
 * ``runs.csv``: one row per run: its key, scenario, method, seed, grid point,
   status (``done``, ``refused`` before the run, ``error``), then the summary's keys
   (nested values as JSON text) and the worker's measures (path lengths, obstacle
   density, wall time).
-* ``report.md``: per method, the success rate with its 95 % Wilson score interval
-  (Wilson 1927: better than the normal approximation near 0 and 1 and for small
-  samples), the failures by cause, collisions, joint-limit excess after the start
-  transient, the time to goal and the path length (median, 90th percentile, of the
-  runs that succeeded), the smallest manipulability after the start transient
-  (median, 10th percentile), the wall time; and the paired comparison of every two
-  methods on the scenes both ran.
-* ``success_vs_density.png``, ``min_manipulability.png``, ``time_to_goal.png``.
+* ``report.md``, made from runs.csv's rows alone (:func:`sections`; docs/make_results.py
+  makes the results page with the same functions): first, per robot and method, the
+  success rate with its 95 % Wilson score interval, collisions, joint-limit excess
+  after the start transient, the smallest clearance, the time to goal and the path
+  length (median, 90th percentile, of the runs that succeeded), the smallest
+  manipulability after the start transient (smallest, 10th percentile, median), GA
+  calls and wall time; then the failures by cause, success by scene kind, and the
+  paired comparison of every two methods on the scenes both ran (exact McNemar test of
+  success; Wilcoxon signed-rank test, median paired difference and its interval for
+  each measure; by robot too) and each measure's quantiles. Every statistic is
+  :mod:`wmm.sweep.paired`'s (scipy.stats).
+* ``success_vs_density.png`` and ``cdf_MEASURE.png``, the empirical distribution of
+  each measure of :data:`wmm.sweep.paired.DEFAULT_MEASURES` per method.
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import itertools
 import json
 import math
-from collections import Counter, defaultdict
+from collections import Counter
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -29,15 +36,26 @@ import numpy as np
 
 from ..errors import OutputError
 from ..scenario import RunSummary
+from . import paired
+from .paired import Row, wilson_interval
 
-__all__ = ["REPORT_FILES", "failure_cause", "wilson_interval", "write_report"]
+__all__ = [
+    "REPORT_FILES",
+    "causes_table",
+    "density_plot",
+    "failure_cause",
+    "method_table",
+    "runs_table",
+    "sections",
+    "wilson_interval",
+    "write_report",
+]
 
 REPORT_FILES = (
     "runs.csv",
     "report.md",
     "success_vs_density.png",
-    "min_manipulability.png",
-    "time_to_goal.png",
+    *(f"cdf_{m}.png" for m in paired.DEFAULT_MEASURES),
 )
 
 #: Causes of failure, in the order they are tried on a run's reason (first match wins).
@@ -53,17 +71,6 @@ _CAUSES = (
     ("start transient never ended", "start transient never ended"),
     ("reached the end of the run", "time ran out"),
 )
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
-    """The 95 % Wilson score interval of the rate ``successes / n`` (``(nan, nan)`` for 0)."""
-    if n <= 0:
-        return math.nan, math.nan
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def failure_cause(rec: dict) -> str | None:
@@ -129,164 +136,216 @@ def _rows(records: list[dict]) -> tuple[list[str], list[list[str]]]:
     return header, out
 
 
-def _q(values, q) -> float:
-    return float(np.quantile(values, q)) if len(values) else math.nan
+def _dicts(header: list[str], rows: list[list[str]]) -> list[dict[str, str]]:
+    return [dict(zip(header, row, strict=True)) for row in rows]
 
 
-def _fmt(x, spec=".3g") -> str:
-    return (
-        "n/a" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
-    )
-
-
-def _late_excess(s: dict) -> float:
+def _late_excess(row: Row) -> float:
+    """The largest joint-limit excess after the start transient [rad or m], 0 for none."""
     worst = 0.0
-    for v in (s.get("joint_limit_violations") or {}).values():
-        late = v.get("max_excess_after_transient")
-        worst = max(worst, late or 0.0)
+    for v in json.loads(row.get("joint_limit_violations") or "{}").values():
+        worst = max(worst, v.get("max_excess_after_transient") or 0.0)
     return worst
 
 
-def _method_table(records: list[dict], methods: list[str]) -> list[str]:
+#: The headline table's measures: time to goal and platform path over the runs that
+#: succeeded (a stalled run's path says where it stopped, not how it went).
+_HEADLINE = (
+    paired.MEASURES["min_clearance_m"],
+    paired.MEASURES["time_to_goal_s"],
+    dataclasses.replace(paired.MEASURES["platform_path_m"], success_only=True),
+    paired.MEASURES["min_manipulability_after_transient"],
+    paired.MEASURES["ga_calls"],
+    paired.MEASURES["wall_time_s"],
+)
+
+
+def method_table(rows: Sequence[Row], methods: Sequence[str]) -> list[str]:
+    """The headline table's Markdown lines, one row per robot and method: runs, success
+    with its 95 % Wilson interval, collisions, joint-limit excess after the transient,
+    the smallest clearance [m], time to goal [s] and platform path [m] (median, 90th
+    percentile, of the runs that succeeded), the smallest manipulability after the start
+    transient (smallest, 10th percentile, median), GA calls (median), wall time [s]
+    (median, largest).
+
+    ``rows``: runs.csv's rows (every value a string); a run refused before it started
+    counts as a failure of its scene's robot."""
+    num = paired.fmt_number
     lines = [
-        "| method | runs | success | 95 % interval | collisions (runs) | joint-limit excess after the transient (runs, max) | time to goal [s] median / p90 | platform path [m] median / p90 | min manipulability after the transient median / p10 | wall [s] median / total |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| robot | method | runs | success | 95 % interval | collisions (runs) "
+        "| joint-limit excess after the transient (runs, largest) | smallest clearance [m] "
+        "| time to goal [s] median / p90 | platform path [m] median / p90 "
+        "| min manipulability after the transient smallest / p10 / median "
+        "| GA calls median | wall time [s] median / largest |",
+        "|" + " --- |" * 13,
     ]
-    for m in methods:
-        rs = [r for r in records if r["method"] == m]
-        n = len(rs)
-        ok = [r for r in rs if r["success"]]
-        lo, hi = wilson_interval(len(ok), n)
-        sums = [r["summary"] for r in rs if r.get("summary")]
-        coll = sum(1 for s in sums if s["collisions"])
-        excess = [_late_excess(s) for s in sums]
-        late = [e for e in excess if e > 0]
-        times = [r["summary"]["sim_time_s"] for r in ok]
-        paths = [r["measures"].get("platform_path_m", math.nan) for r in ok]
-        manip = [
-            s["min_manipulability_after_transient"]
-            for s in sums
-            if s.get("min_manipulability_after_transient") is not None
-        ]
-        walls = [r["measures"].get("wall_time_s", math.nan) for r in rs]
+    success = paired.success_table(rows, ("robot", "method"), methods)
+    grouped = paired.groups(rows, ("robot", "method"), methods)
+    for s in success.rows:
+        robot, method = s.group
+        rs = grouped[s.group]
+        q = {
+            t.measure: dict(t.quantiles)
+            for t in paired.quantile_table(rs, _HEADLINE, [method], q=(0.0, 0.1, 0.5, 0.9, 1.0))
+        }
+        excess = [e for e in map(_late_excess, rs) if e > 0]
+        clear, time, path, manip, ga, wall = (q[m.name] for m in _HEADLINE)
         lines.append(
-            f"| {m} | {n} | {len(ok)} ({100 * len(ok) / n if n else math.nan:.1f} %) | "
-            f"{100 * lo:.1f}-{100 * hi:.1f} % | {coll} | {len(late)}, {_fmt(max(late) if late else 0.0)} | "
-            f"{_fmt(_q(times, 0.5), '.1f')} / {_fmt(_q(times, 0.9), '.1f')} | "
-            f"{_fmt(_q(paths, 0.5), '.1f')} / {_fmt(_q(paths, 0.9), '.1f')} | "
-            f"{_fmt(_q(manip, 0.5), '.3f')} / {_fmt(_q(manip, 0.1), '.3f')} | "
-            f"{_fmt(_q(walls, 0.5), '.1f')} / {_fmt(float(np.nansum(walls)), '.0f')} |"
+            f"| {robot} | `{method}` | {s.runs} "
+            f"| {s.successes} ({num(100 * s.rate)} %) "
+            f"| {paired.fmt_interval(100 * s.low, 100 * s.high, ' %')} "
+            f"| {sum(1 for r in rs if int(r.get('collisions') or 0))} "
+            f"| {len(excess)}, {num(max(excess, default=0.0))} | {num(clear[0.0])} "
+            f"| {num(time[0.5])} / {num(time[0.9])} | {num(path[0.5])} / {num(path[0.9])} "
+            f"| {num(manip[0.0])} / {num(manip[0.1])} / {num(manip[0.5])} | {num(ga[0.5])} "
+            f"| {num(wall[0.5])} / {num(wall[1.0])} |"
         )
     return lines
 
 
-def _causes_table(records: list[dict], methods: list[str]) -> list[str]:
-    causes = Counter(failure_cause(r) for r in records if not r["success"])
-    names = [c for c, _ in causes.most_common()]
+def causes_table(rows: Sequence[Row], methods: Sequence[str]) -> list[str]:
+    """The Markdown lines of the failures by cause (:func:`failure_cause`) per method."""
+    failed = [r for r in rows if r["success"] != "True"]
+    names = [c for c, _ in Counter(r["cause"] for r in failed).most_common()]
     if not names:
         return ["No run failed."]
     lines = ["| method | " + " | ".join(names) + " |", "| --- |" + " --- |" * len(names)]
     for m in methods:
-        c = Counter(failure_cause(r) for r in records if r["method"] == m and not r["success"])
-        lines.append(f"| {m} | " + " | ".join(str(c.get(n, 0)) for n in names) + " |")
+        c = Counter(r["cause"] for r in failed if r["method"] == m)
+        lines.append(f"| `{m}` | " + " | ".join(str(c.get(n, 0)) for n in names) + " |")
     return lines
 
 
-def _paired(records: list[dict], methods: list[str]) -> list[str]:
-    """For every two methods: on the scenes both ran, how often each succeeded where the
-    other failed (the comparison that does not depend on which scenes a method ran)."""
-    by = defaultdict(dict)
-    for r in records:
-        by[(r["scenario"], r["seed"], json.dumps(r["grid"], sort_keys=True))][r["method"]] = r[
-            "success"
-        ]
-    lines = [
-        "| A | B | scenes both ran | A succeeded, B failed | B succeeded, A failed | both | neither |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+def sections(rows: Sequence[Row], methods: Sequence[str], level: int = 2) -> list[str]:
+    """report.md's tables as Markdown lines, headings at ``level``: the headline table
+    (:func:`method_table`), failures by cause, success by scene kind, the paired
+    comparison of every two methods (exact McNemar test of success, Wilcoxon signed-rank
+    test of each measure with the median paired difference and its 95 % interval; by
+    robot too when the rows hold several robots) and each measure's quantiles.
+
+    ``rows``: runs.csv's rows (every value a string, :class:`csv.DictReader`'s), refused
+    runs included; ``methods``: the methods in the order of the tables.
+    """
+    h = "#" * level
+    pairs = [paired.paired_tests(rows, a, b) for a, b in itertools.combinations(methods, 2)]
+    robots = {g for (g,) in paired.groups(rows, ("robot",))}
+    text = [
+        f"{h} Per robot and method",
+        "",
+        *method_table(rows, methods),
+        "",
+        "Success: goal reached and every check of `wmm run` passed (no collision, no joint "
+        "past its URDF limits after the start transient, the manipulability above its "
+        "floor); a run refused before it started is a failure. The interval is the 95 % "
+        "Wilson score interval. Time to goal and platform path are over the runs that "
+        "succeeded; the manipulability is the arm's position-Jacobian manipulability "
+        "[m^3] after the start transient; the smallest clearance is over the runs with "
+        "obstacles (negative where a body went into one).",
+        "",
+        f"{h} Failures by cause",
+        "",
+        *causes_table(rows, methods),
+        "",
+        f"{h} Success by scene kind",
+        "",
+        *paired.markdown_success(paired.success_table(rows, ("kind", "method"), methods)),
+        "",
+        f"{h} Paired: the same scenes",
+        "",
     ]
-    for i, a in enumerate(methods):
-        for b in methods[i + 1 :]:
-            pairs = [(v[a], v[b]) for v in by.values() if a in v and b in v]
-            if not pairs:
-                continue
-            ab = sum(1 for x, y in pairs if x and not y)
-            ba = sum(1 for x, y in pairs if y and not x)
-            both = sum(1 for x, y in pairs if x and y)
-            lines.append(
-                f"| {a} | {b} | {len(pairs)} | {ab} | {ba} | {both} | {len(pairs) - ab - ba - both} |"
-            )
-    return lines
+    if not pairs:
+        return [*text, "One method: nothing to pair.", ""]
+    text += [
+        "Method B against method A on the scenes both ran. Success: the exact McNemar "
+        "test (two-sided) of the scenes only A and only B succeeded on. Each measure: "
+        "the median of the paired differences B - A with its exact distribution-free "
+        "95 % interval, and the two-sided Wilcoxon signed-rank test of the differences "
+        "(pairs with a missing or infinite value left out; time to goal over the pairs "
+        "where both succeeded). Control effort is the norm of the joints' peak torques.",
+        "",
+        f"{h}# Success",
+        "",
+        *paired.markdown_mcnemar(pairs),
+        "",
+        f"{h}# Measures",
+        "",
+        *paired.markdown_measures(pairs),
+        "",
+    ]
+    if len(robots) > 1:
+        by_robot = [
+            c
+            for a, b in itertools.combinations(methods, 2)
+            for c in paired.paired_by(rows, a, b, ("robot",))
+        ]
+        text += [
+            f"{h}# Success per robot",
+            "",
+            *paired.markdown_mcnemar(by_robot, group=("robot",)),
+            "",
+            f"{h}# Measures per robot",
+            "",
+            *paired.markdown_measures(by_robot, group=("robot",)),
+            "",
+        ]
+    return [
+        *text,
+        f"{h} Distributions",
+        "",
+        "Each method over all its runs, unpaired (time to goal: the runs that succeeded).",
+        "",
+        *paired.markdown_quantiles(paired.quantile_table(rows, methods=methods)),
+        "",
+    ]
 
 
-def _plots(records: list[dict], methods: list[str]) -> dict[str, bytes]:
-    import matplotlib
+def density_plot(rows: Sequence[Row], methods: Sequence[str]) -> bytes:
+    """A PNG of each method's success rate [%] against the scenes' obstacle density, in
+    five bins of equal counts; the same bytes for the same rows."""
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    out = {}
-    dens = np.array(
-        [r.get("measures", {}).get("obstacle_density", math.nan) for r in records], float
-    )
+    dens = np.array([_float(r.get("measure_obstacle_density", "")) for r in rows], float)
     finite = dens[np.isfinite(dens)]
     edges = (
         np.unique(np.quantile(finite, np.linspace(0, 1, 6)))
         if len(finite)
         else np.array([0.0, 1.0])
     )
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig = Figure(figsize=(7, 4))
+    ax = fig.subplots()
     for m in methods:
         xs, ys = [], []
         for lo, hi in itertools.pairwise(edges):
-            sel = [
-                r for r, d in zip(records, dens, strict=True) if r["method"] == m and lo <= d <= hi
-            ]
+            sel = [r for r, d in zip(rows, dens, strict=True) if r["method"] == m and lo <= d <= hi]
             if sel:
                 xs.append(0.5 * (lo + hi))
-                ys.append(100.0 * sum(r["success"] for r in sel) / len(sel))
+                ys.append(100.0 * sum(r["success"] == "True" for r in sel) / len(sel))
         ax.plot(xs, ys, marker="o", label=m)
     ax.set_xlabel("obstacle density (footprint area / start-target area)")
     ax.set_ylabel("success [%]")
     ax.set_ylim(-5, 105)
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="lower left")
-    out["success_vs_density.png"] = fig
-    for name, values, label in (
-        (
-            "min_manipulability.png",
-            lambda m: [
-                r["summary"]["min_manipulability_after_transient"]
-                for r in records
-                if r["method"] == m
-                and r.get("summary")
-                and r["summary"].get("min_manipulability_after_transient") is not None
-            ],
-            "min arm manipulability after the start transient",
-        ),
-        (
-            "time_to_goal.png",
-            lambda m: [
-                r["summary"]["sim_time_s"] for r in records if r["method"] == m and r["success"]
-            ],
-            "time to goal [s] (runs that succeeded)",
-        ),
-    ):
-        fig, ax = plt.subplots(figsize=(7, 4))
-        data = [values(m) for m in methods]
-        keep = [i for i, d in enumerate(data) if d]
-        if keep:
-            ax.boxplot([data[i] for i in keep], tick_labels=[methods[i] for i in keep])
-        ax.set_ylabel(label)
-        ax.grid(True, axis="y", alpha=0.3)
-        out[name] = fig
-    pngs = {}
-    for name, fig in out.items():
-        fig.tight_layout()
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=110)
-        plt.close(fig)
-        pngs[name] = buf.getvalue()
-    return pngs
+    if ax.lines:
+        ax.legend(loc="best")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})
+    return buf.getvalue()
+
+
+def _float(text: str) -> float:
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _plots(rows: Sequence[Row], methods: Sequence[str]) -> dict[str, bytes]:
+    """REPORT_FILES' plots: success against density, the CDF of each measure."""
+    return {
+        "success_vs_density.png": density_plot(rows, methods),
+        **paired.cdf_plots(rows, methods=methods),
+    }
 
 
 def write_report(folder, records: dict[str, dict] | None = None) -> Path:
@@ -337,7 +396,8 @@ def _write_report(owned, records: dict[str, dict] | None) -> Path:
     w.writerow(header)
     w.writerows(rows)
     owned.write("runs.csv", buf.getvalue())
-    scenes = len({(r["scenario"], r["source"]) for r in recs})
+    table = _dicts(header, rows)
+    scenes = len({paired.scene_of(r) for r in table})
     text = [
         f"# Sweep {sweep.get('name', folder.name)}",
         "",
@@ -345,26 +405,13 @@ def _write_report(owned, records: dict[str, dict] | None) -> Path:
         + (f" ({', '.join(methods)})" if methods else "")
         + f". Sweep file: `{sweep.get('file', '?')}`. Written by `wmm sweep --report` from the run records alone.",
         "",
-        "## Per method",
-        "",
-        *_method_table(recs, methods),
-        "",
-        "Success: goal reached and every check of docs/cli.md passed. Time to goal and path length are over the runs that succeeded; the manipulability is the arm's position-Jacobian manipulability after the start transient.",
-        "",
-        "## Failures by cause",
-        "",
-        *_causes_table(recs, methods),
-        "",
-        "## Paired: the same scenes",
-        "",
-        *_paired(recs, methods),
-        "",
-        "Plots: `success_vs_density.png`, `min_manipulability.png`, `time_to_goal.png`.",
+        *sections(table, methods),
+        "Plots: " + ", ".join(f"`{n}`" for n in REPORT_FILES[2:]) + ".",
         "",
     ]
     path = owned.write("report.md", "\n".join(text))
     if recs:
-        for name, png in _plots(recs, methods).items():
+        for name, png in _plots(table, methods).items():
             owned.write(name, png)
     return path
 
