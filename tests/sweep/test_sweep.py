@@ -100,7 +100,8 @@ def test_local_and_dask_cluster_give_the_same_runs(tmp_path):
     assert {r["method"] for r in a} == {"paper", "qp"} and {r["seed"] for r in a} == {"0", "1"}
     assert all(r["run"] == "done" for r in a)
     report = (local / "report.md").read_text()
-    assert "| paper | 2 |" in report and "| qp | 2 |" in report and "95 % interval" in report
+    assert "| wmm | `paper` | 2 |" in report and "| wmm | `qp` | 2 |" in report
+    assert "95 % interval" in report
 
 
 def _children(pid: int) -> list[int]:
