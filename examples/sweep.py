@@ -2,8 +2,9 @@
 
     python examples/sweep.py --out results/sweeps/example --count 2 --duration 10
 
-The same as ``wmm sweep FILE --out DIR`` on the sweep file this script writes into
-``DIR`` (docs/sweeps.md): a rerun skips the runs the folder has.
+The same as ``wmm sweep FILE --out DIR`` on the sweep file this script writes beside
+``DIR`` (``DIR.yaml``; the sweep folder holds only what wmm writes there, docs/sweeps.md):
+a rerun skips the runs the folder has.
 """
 
 from __future__ import annotations
@@ -31,9 +32,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out.parent.mkdir(parents=True, exist_ok=True)
     SWEEP["scenarios"][0]["generate"]["count"] = args.count
-    spec_file = out / "example.yaml"
+    spec_file = out.with_name(out.name + ".yaml")
     spec_file.write_text(yaml.safe_dump(SWEEP, sort_keys=False))
 
     spec = load_sweep(spec_file, duration=args.duration)
