@@ -30,6 +30,7 @@ from ..model.urdf_check import check_urdf_file
 from ..params import (
     ControlParams,
     GAParams,
+    MujocoParams,
     PlannerParams,
     PotentialParams,
     ReactiveQPParams,
@@ -284,6 +285,20 @@ class SimSection(SimParams):
                 "duration",
                 f"{self.duration:g} s is shorter than one step (simulation.dt = {self.dt:g} s)",
             )
+        if self.plant == "mujoco":
+            # A scenario's MuJoCo plant takes MujocoParams' defaults; the plant steps
+            # dt / timestep times per simulator step (wmm.sim.mujoco_plant), so a dt that is
+            # not a whole number of its steps would be refused only when the run starts.
+            step = MujocoParams().timestep
+            ratio = self.dt / step
+            if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
+                best = max(1, round(ratio)) * step
+                raise FieldError(
+                    "dt",
+                    f"= {self.dt:g} s with plant: mujoco must be a whole multiple of MuJoCo's "
+                    f"step ({step:g} s): MuJoCo takes dt / step steps per step of the "
+                    f"simulator; e.g. dt = {best:g} s",
+                )
 
     def params(self) -> SimParams:
         """The :class:`~wmm.params.SimParams` of this section."""
