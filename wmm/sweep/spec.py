@@ -34,22 +34,29 @@ import glob
 import hashlib
 import itertools
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
 import pydantic
-from pydantic import ConfigDict, Field
+from pydantic import BeforeValidator, ConfigDict, Field
 
 from ..errors import ScenarioError
 from ..scenario import Scenario, load_yaml, parse_scenario
 from ..scenario.models import Name
 from ..scenario.schema import file_error, line_of
+from ..validation import FieldError, describe, integer, invalid
 
-__all__ = ["MAX_RUNS", "Run", "SweepFile", "SweepSpec", "load_sweep"]
+__all__ = ["MAX_RUNS", "MAX_SCENES", "Run", "SweepFile", "SweepSpec", "load_sweep"]
 
-#: Most runs a sweep file may make (a typing mistake in a grid multiplies fast).
+#: Most runs a sweep file may make (a typing mistake in a grid multiplies fast). Counted
+#: from the lengths (files, scene counts, methods, seeds, grid values) before anything is
+#: loaded, generated or expanded.
 MAX_RUNS = 100_000
+#: Most scenes the ``generate`` blocks of one sweep file may make, all blocks together
+#: (a scene takes about a second and a half to generate).
+MAX_SCENES = 10_000
 
 
 class GenerateBlock(pydantic.BaseModel):
@@ -61,8 +68,8 @@ class GenerateBlock(pydantic.BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    count: Annotated[int, Field(ge=1, le=10_000)]
-    seed: Annotated[int, Field(ge=0, le=2**31 - 1)]
+    count: integer(ge=1, le=MAX_SCENES)
+    seed: integer(ge=0, le=2**31 - 1)
     robot: str = "paper"
 
 
@@ -72,6 +79,38 @@ class GenerateSource(pydantic.BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     generate: GenerateBlock
+
+
+def _scenario_entry(value: Any) -> Any:
+    """A ``scenarios`` entry by its kind: a string is a file or a glob, a mapping a
+    ``generate`` block, validated here so that its errors name the block's own keys
+    (``scenarios[0].generate.count: must be ...``) rather than the union's branches
+    (``scenarios[0].str: Input should be a valid string``)."""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, GenerateSource):
+        return value
+    if not isinstance(value, dict):
+        raise invalid(
+            "must be a scenario file or glob (a string) or {generate: {count, seed, robot}}, "
+            f"got {describe(value)}"
+        )
+    try:
+        return GenerateSource.model_validate(value)
+    except pydantic.ValidationError as exc:
+        # The entry's keys in their order, as lines: the first error in the entry is the
+        # one reported (an unknown 'sed' before the 'seed' it leaves missing).
+        order = {str(k): n for n, k in enumerate(value, start=1)}
+        inner = value.get("generate")
+        if isinstance(inner, dict):
+            order |= {f"generate.{k}": n for n, k in enumerate(inner, start=len(order) + 1)}
+        order.pop("generate", None)  # a missing key inside is not placed at its line
+        err = file_error(exc, GenerateSource, None, order)
+        raise FieldError(err.key or "", err.problem) from None
+
+
+#: A ``scenarios`` entry (:func:`_scenario_entry`).
+ScenarioEntry = Annotated[str | GenerateSource, BeforeValidator(_scenario_entry)]
 
 
 class SweepFile(pydantic.BaseModel):
@@ -91,7 +130,7 @@ class SweepFile(pydantic.BaseModel):
 
     name: Name | None = None
     description: str = ""
-    scenarios: Annotated[list[str | GenerateSource], Field(min_length=1, max_length=10_000)]
+    scenarios: Annotated[list[ScenarioEntry], Field(min_length=1, max_length=10_000)]
     methods: Annotated[dict[Name, dict[str, Any]], Field(min_length=1)] = {"paper": {}}
     seeds: (
         Annotated[list[Annotated[int, Field(ge=0, le=2**31 - 1)]], Field(min_length=1)] | None
@@ -162,52 +201,106 @@ def run_key(sc: Scenario, method: str, seed: int | None) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-class _Sources:
-    """The scenarios of a sweep: ``(data, path or None, lines, label)`` each."""
+def _files(entry: str, base: Path, path: Path, key: str, lines: dict[str, int]) -> list[str]:
+    """The scenario files of a ``scenarios`` entry (a file, or a glob relative to the sweep
+    file), sorted; none is read. A glob is listed up to one match past :data:`MAX_RUNS`."""
+    where = {"path": str(path), "key": key, "line": line_of(lines, key)}
+    pattern = str(Path(entry) if Path(entry).is_absolute() else base / entry)
+    if glob.has_magic(entry):
+        files = sorted(itertools.islice(glob.iglob(pattern), MAX_RUNS + 1))
+        if len(files) > MAX_RUNS:
+            raise ScenarioError(f"{entry!r} matches more than {MAX_RUNS} files", **where)
+    else:
+        files = [pattern]
+    if not files:
+        raise ScenarioError(f"{entry!r} matches no file", **where)
+    for f in files:
+        if not Path(f).is_file():
+            raise ScenarioError(f"scenario file not found: {f}", **where)
+    return files
 
-    def __init__(
-        self, spec: SweepFile, path: Path, lines: dict[str, int], workers: int = 1
-    ) -> None:
-        self.items: list[tuple[dict, str | None, dict, str]] = []
-        self.workers = workers
-        base = path.parent
+
+class _Sources:
+    """The scenarios of a sweep, counted first (:meth:`count`: the files its entries name,
+    the scenes its ``generate`` blocks would make), then loaded and generated
+    (:meth:`load`: ``(data, path or None, lines, label)`` each)."""
+
+    def __init__(self, spec: SweepFile, path: Path, lines: dict[str, int]) -> None:
+        self.spec, self.path, self.lines = spec, path, lines
+        #: ``(key, files or None, generate block or None)`` of each entry, in order.
+        self.entries: list[tuple[str, list[str] | None, GenerateBlock | None]] = []
+        scenes = 0
         for i, entry in enumerate(spec.scenarios):
             key = f"scenarios[{i}]"
             if isinstance(entry, str):
-                pattern = str(Path(entry) if Path(entry).is_absolute() else base / entry)
-                files = sorted(glob.glob(pattern)) if glob.has_magic(entry) else [pattern]
-                if not files:
-                    raise ScenarioError(
-                        f"{entry!r} matches no file",
-                        path=str(path),
-                        key=key,
-                        line=line_of(lines, key),
-                    )
+                self.entries.append((key, _files(entry, path.parent, path, key, lines), None))
+                continue
+            scenes += entry.generate.count
+            if scenes > MAX_SCENES:
+                raise ScenarioError(
+                    f"the generate blocks make {scenes} scenes up to this one; at most "
+                    f"{MAX_SCENES} in a sweep file",
+                    path=str(path),
+                    key=f"{key}.generate.count",
+                    line=line_of(lines, f"{key}.generate.count"),
+                )
+            self.entries.append((key, None, entry.generate))
+
+    def count(self) -> int:
+        """How many scenarios the entries make (before any is read)."""
+        return sum(len(files) if files is not None else g.count for _, files, g in self.entries)
+
+    def load(self, workers: int = 1) -> list[tuple[dict, str | None, dict, str]]:
+        """Read every file and generate every block's scenes (``workers`` processes)."""
+        items: list[tuple[dict, str | None, dict, str]] = []
+        path, lines = self.path, self.lines
+        for key, files, g in self.entries:
+            if files is not None:
                 for f in files:
-                    if not Path(f).is_file():
-                        raise ScenarioError(
-                            f"scenario file not found: {f}",
-                            path=str(path),
-                            key=key,
-                            line=line_of(lines, key),
-                        )
                     data, flines = load_yaml(f)
                     if not isinstance(data, dict):
                         parse_scenario(data, f, flines)  # raises, naming the file
-                    self.items.append((data, f, flines, str(Path(f).resolve())))
-            else:
-                g = entry.generate
-                from ..scenes import generate
+                    items.append((data, f, flines, str(Path(f).resolve())))
+                continue
+            from ..scenes import generate
 
-                try:
-                    scenes = generate(g.count, g.seed, g.robot, workers=self.workers)
-                except Exception as exc:  # a GeneratorError, an unknown robot
-                    raise ScenarioError(
-                        str(exc), path=str(path), key=f"{key}.generate", line=line_of(lines, key)
-                    ) from None
-                for scene in scenes:
-                    label = f"generate(seed={g.seed}, robot={g.robot}):{scene['name']}"
-                    self.items.append((scene, None, {}, label))
+            try:
+                scenes = generate(g.count, g.seed, g.robot, workers=workers)
+            except Exception as exc:  # a GeneratorError, an unknown robot
+                raise ScenarioError(
+                    str(exc), path=str(path), key=f"{key}.generate", line=line_of(lines, key)
+                ) from None
+            for scene in scenes:
+                label = f"generate(seed={g.seed}, robot={g.robot}):{scene['name']}"
+                items.append((scene, None, {}, label))
+        return items
+
+
+def _check_size(spec: SweepFile, sources: _Sources, seeds: list, path: Path, lines) -> None:
+    """Refuse a sweep of more than :data:`MAX_RUNS` runs, multiplied out from the lengths
+    (nothing is loaded, generated or expanded yet), at the line of its largest factor."""
+    grid = [len(v) for v in spec.grid.values()]
+    points = math.prod(grid)
+    factors = {
+        "scenarios": sources.count(),
+        "methods": len(spec.methods),
+        "seeds": len(seeds),
+        "grid": points,
+    }
+    total = math.prod(factors.values())
+    if total <= MAX_RUNS:
+        return
+    key = max(factors, key=lambda k: factors[k])
+    if key != "scenarios" and key not in lines:
+        key = "scenarios"
+    shape = f" = {' x '.join(map(str, grid))}" if len(grid) > 1 else ""
+    raise ScenarioError(
+        f"makes {total} runs ({factors['scenarios']} scenarios x {factors['methods']} methods x "
+        f"{factors['seeds']} seeds x {points} grid points{shape}); at most {MAX_RUNS}",
+        path=str(path),
+        key=key,
+        line=line_of(lines, key),
+    )
 
 
 def load_sweep(path: str | Path, duration: float | None = None, workers: int = 1) -> SweepSpec:
@@ -216,10 +309,15 @@ def load_sweep(path: str | Path, duration: float | None = None, workers: int = 1
     ``workers`` processes generate the scenes of a ``generate`` block (the same scenes
     for any count).
 
+    The number of runs is multiplied out from the lengths and refused over
+    :data:`MAX_RUNS` (the scenes of ``generate`` blocks over :data:`MAX_SCENES`) before
+    any scenario file is read, any scene generated or the grid expanded; the grid's
+    points are then taken one at a time.
+
     Raises:
-        ScenarioError: the sweep file, or a scenario it names, is malformed; a method's,
-            the grid's or the overrides' values do not fit a scenario (named at the
-            sweep file's line).
+        ScenarioError: the sweep file, or a scenario it names, is malformed; it makes too
+            many runs or scenes; a method's, the grid's or the overrides' values do not
+            fit a scenario (named at the sweep file's line).
     """
     path = Path(path)
     data, lines = load_yaml(path)
@@ -232,27 +330,17 @@ def load_sweep(path: str | Path, duration: float | None = None, workers: int = 1
         spec = SweepFile.model_validate(data)
     except pydantic.ValidationError as exc:
         raise file_error(exc, SweepFile, str(path), lines) from None
-    sources = _Sources(spec, path, lines, workers)
     seeds: list[int | None] = list(spec.seeds) if spec.seeds else [None]
+    sources = _Sources(spec, path, lines)
+    _check_size(spec, sources, seeds, path, lines)
+    items = sources.load(workers)
     grid_keys = list(spec.grid)
-    points = [
-        dict(zip(grid_keys, values, strict=True))
-        for values in itertools.product(*spec.grid.values())
-    ]
-    total = len(sources.items) * len(spec.methods) * len(seeds) * len(points)
-    if total > MAX_RUNS:
-        raise ScenarioError(
-            f"makes {total} runs ({len(sources.items)} scenarios x {len(spec.methods)} methods x "
-            f"{len(seeds)} seeds x {len(points)} grid points); at most {MAX_RUNS}",
-            path=str(path),
-            key="scenarios",
-            line=line_of(lines, "scenarios"),
-        )
     runs: list[Run] = []
     keys: dict[str, Run] = {}
-    for (data_s, file_s, lines_s, label), (method, over), seed, point in itertools.product(
-        sources.items, spec.methods.items(), seeds, points
+    for (data_s, file_s, lines_s, label), (method, over), seed, *values in itertools.product(
+        items, spec.methods.items(), seeds, *spec.grid.values()
     ):
+        point = dict(zip(grid_keys, values, strict=True))
         merged = _merge(data_s, spec.overrides)
         merged = _merge(merged, over)
         for k, v in point.items():
