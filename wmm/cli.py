@@ -640,6 +640,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise WmmError("--workers and --cluster: choose one (the cluster has its own workers)")
     if args.workers is not None and not 1 <= args.workers <= 1024:
         raise WmmError(f"--workers must be between 1 and 1024, got {args.workers}")
+    if args.cluster is not None:  # refused before the sweep file is read
+        from .sweep.pool import parse_cluster_address
+
+        parse_cluster_address(args.cluster)
     # The scenes of generate blocks are made on the local cores the runs will use.
     spec = load_sweep(
         args.spec, duration=args.duration, workers=args.workers or os.cpu_count() or 1

@@ -23,21 +23,34 @@ SIGINT is ignored in the workers: Ctrl-C is the caller's to handle.
 **Dask.** ``cluster="tcp://HOST:PORT"``: the tasks are submitted to an existing
 ``distributed`` scheduler (``pip install ".[cluster]"``); a worker that dies
 makes Dask move the task elsewhere (its own retry), and a task the scheduler gives
-up on (``KilledWorker``) is submitted once more.
+up on (``KilledWorker``) is submitted once more. The address is checked first
+(:func:`parse_cluster_address`); then the whole connect -- the TCP connection,
+Dask's handshake and a first call to the scheduler (its identity) -- has
+:data:`CONNECT_TIMEOUT` seconds in all (:func:`connect_cluster`): a peer that is not
+a Dask scheduler (one that sends other bytes, an HTTP reply, or accepts and stays
+silent) is a :class:`~wmm.errors.WmmError` within that time. Dask's own timeout
+covers the TCP connection, not the handshake after it, and its reader takes the
+first bytes of another protocol as the size of a frame to allocate.
 """
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
+import gc
 import importlib
+import ipaddress
 import os
 import pickle
+import re
 import signal
 import struct
 import subprocess
 import sys
+import threading
 import time
 import traceback
+import warnings
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -46,10 +59,26 @@ from typing import Any, NamedTuple
 
 from ..errors import WmmError
 
-__all__ = ["Attempt", "Task", "TaskResult", "run_tasks"]
+__all__ = [
+    "CLUSTER_FORMS",
+    "Attempt",
+    "Task",
+    "TaskResult",
+    "connect_cluster",
+    "parse_cluster_address",
+    "run_tasks",
+]
 
-#: [s] to connect to a Dask scheduler (``--cluster``) before giving up with a clear error.
+#: [s] for the whole connect to a Dask scheduler (``--cluster``): the TCP connection, the
+#: handshake and a first call; then a clear error.
 CONNECT_TIMEOUT = 20.0
+#: The ``--cluster`` addresses accepted, in words.
+CLUSTER_FORMS = (
+    "tcp://HOST:PORT (HOST a host name of at most 253 characters, an IPv4 address or an "
+    "[IPv6] address in brackets; PORT 1-65535), e.g. tcp://127.0.0.1:8786"
+)
+_ADDRESS = re.compile(r"tcp://(?P<host>\[[0-9A-Fa-f:.]+\]|[^:/\[\]]+):(?P<port>[0-9]{1,5})")
+_LABEL = re.compile(r"(?!-)[A-Za-z0-9-]{1,63}(?<!-)")
 
 
 @dataclass(frozen=True)
@@ -255,6 +284,149 @@ def _run_local(
         raise
 
 
+def parse_cluster_address(text: str) -> str:
+    """``text`` as a Dask scheduler's address, checked before anything connects: one of
+    :data:`CLUSTER_FORMS` (Dask's other schemes, ``inproc://``, ``tls://`` with its
+    certificates, ``ws://``, are not taken from the command line).
+
+    Raises:
+        WmmError: naming the address (cut to 80 characters) and the accepted form.
+    """
+    shown = repr(text if len(text) <= 80 else f"{text[:60]}... ({len(text)} characters)")
+
+    def refuse(why: str) -> WmmError:
+        return WmmError(f"--cluster {shown}: {why}; the accepted form is {CLUSTER_FORMS}")
+
+    if not isinstance(text, str) or len(text) > 300:
+        raise refuse("not a scheduler address (too long)")
+    m = _ADDRESS.fullmatch(text)
+    if m is None:
+        scheme = text.partition("://")[0] if "://" in text else None
+        if scheme is not None and scheme != "tcp":
+            raise refuse(f"the scheme {scheme[:20]!r}:// is not taken")
+        raise refuse("not tcp://HOST:PORT")
+    host, port = m["host"], int(m["port"])
+    if not 1 <= port <= 65535:
+        raise refuse(f"port {port} is not in 1-65535")
+    if host.startswith("["):
+        try:
+            ipaddress.IPv6Address(host[1:-1])
+        except ValueError:
+            raise refuse(f"{host} is not an IPv6 address") from None
+    elif len(host) > 253 or not all(_LABEL.fullmatch(p) for p in host.split(".")):
+        raise refuse(f"{host[:60]!r} is not a host name")
+    return text
+
+
+async def _identity(address: str, timeout: float) -> dict:
+    """The scheduler's identity, through an asynchronous client that is closed after."""
+    from distributed import Client
+
+    # Dask's own timeout a little inside the whole one: a refused connection is reported
+    # as such, not as the deadline.
+    client = Client(
+        address, asynchronous=True, timeout=f"{0.75 * timeout:g}s", set_as_default=False
+    )
+    try:
+        await client
+        return await client.scheduler.identity()
+    finally:
+        # Closed on every path (a cancelled handshake too): a client left half-built
+        # prints warnings from its finaliser.
+        with contextlib.suppress(Exception):
+            await asyncio.wait_for(client.close(), 2.0)
+
+
+def _in_thread(call: Callable[[], Any], timeout: float) -> tuple[bool, Any]:
+    """``(done, what call() returned or raised)``, ``call()`` run in a daemon thread given
+    ``timeout`` [s]; ``(False, None)`` if it has not returned by then."""
+    box: list = []
+
+    def target() -> None:
+        try:
+            box.append((True, call()))
+        except BaseException as exc:  # handed to the caller
+            box.append((False, exc))
+
+    thread = threading.Thread(target=target, name="wmm-cluster-connect", daemon=True)
+    thread.start()
+    thread.join(timeout)
+    if not box:
+        return False, None
+    return True, box[0][1]
+
+
+def connect_cluster(address: str, timeout: float | None = None):
+    """A ``distributed.Client`` of the Dask scheduler at ``address`` (checked by
+    :func:`parse_cluster_address`), within ``timeout`` [s] (default
+    :data:`CONNECT_TIMEOUT`) for the TCP connection, the handshake and a first call.
+
+    Raises:
+        WmmError: no Dask client installed; a bad address; nothing listens there; the peer
+            is not a Dask scheduler or does not answer in time.
+    """
+    address = parse_cluster_address(address)
+    timeout = CONNECT_TIMEOUT if timeout is None else float(timeout)
+    try:
+        from distributed import Client
+    except ImportError:
+        raise WmmError(
+            "--cluster needs Dask's scheduler client: pip install 'wmm[cluster]' "
+            "(or: pip install distributed)"
+        ) from None
+    start = time.monotonic()
+    late = f"--cluster {address}: no answer from a Dask scheduler within {timeout:g} s"
+    # An event loop of its own, in a thread: asyncio.wait_for cancels a handshake that
+    # hangs, and the caller may have an event loop running.
+    done, got = _in_thread(
+        lambda: asyncio.run(asyncio.wait_for(_identity(address, timeout), timeout)),
+        timeout + 5.0,
+    )
+    _collect_quietly()
+    if not done or isinstance(got, (TimeoutError, asyncio.TimeoutError)):
+        raise WmmError(late)
+    if isinstance(got, KeyboardInterrupt):
+        raise got
+    if isinstance(got, BaseException):
+        raise WmmError(_not_a_scheduler(address, got)) from None
+    if not (isinstance(got, dict) and got.get("type") == "Scheduler"):
+        raise WmmError(f"--cluster {address}: answers, but is not a Dask scheduler")
+    left = max(timeout - (time.monotonic() - start), 1.0)
+    done, got = _in_thread(
+        lambda: Client(address, timeout=f"{left:g}s", set_as_default=False), left + 5.0
+    )
+    if not done:
+        raise WmmError(late)
+    if isinstance(got, BaseException):
+        _collect_quietly()
+        raise WmmError(_not_a_scheduler(address, got)) from None
+    return got
+
+
+def _not_a_scheduler(address: str, exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    text = text if len(text) <= 160 else text[:150] + "..."
+    if isinstance(exc, OSError):
+        return f"--cluster {address}: cannot connect to a Dask scheduler ({text})"
+    return (
+        f"--cluster {address}: not a Dask scheduler (it answered what Dask cannot read: "
+        f"{type(exc).__name__}: {text})"
+    )
+
+
+def _collect_quietly() -> None:
+    """Collect the client a failed connect left half-built, without the warnings its
+    finaliser prints (a coroutine never awaited) on the user's terminal."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hook = sys.unraisablehook
+        sys.unraisablehook = lambda _: None
+        try:
+            gc.collect()
+        finally:
+            sys.unraisablehook = hook
+
+
 def _run_dask(
     function: str,
     tasks: Sequence[Task],
@@ -262,17 +434,9 @@ def _run_dask(
     on_done: Callable[[TaskResult], None],
     retries: int,
 ) -> None:
-    try:
-        from distributed import Client, as_completed
-    except ImportError:
-        raise WmmError(
-            "--cluster needs Dask's scheduler client: pip install 'wmm[cluster]' "
-            "(or: pip install distributed)"
-        ) from None
-    try:
-        client = Client(address, timeout=f"{CONNECT_TIMEOUT:g}s", set_as_default=False)
-    except (OSError, TimeoutError) as exc:
-        raise WmmError(f"--cluster {address}: cannot connect to a Dask scheduler ({exc})") from None
+    from distributed import as_completed  # connect_cluster says so if it is not installed
+
+    client = connect_cluster(address)
     failures: dict[str, list[Attempt]] = {}
     by_future = {}
     try:
@@ -335,7 +499,8 @@ def run_tasks(
         retries: further attempts of a task that failed (raised, or its worker died).
 
     Raises:
-        WmmError: no Dask client, or no scheduler at ``cluster``.
+        WmmError: no Dask client, a bad address, or no Dask scheduler answers at
+            ``cluster`` within :data:`CONNECT_TIMEOUT` (:func:`connect_cluster`).
         KeyboardInterrupt: Ctrl-C (the workers are stopped first).
     """
     keys = [t.key for t in tasks]
