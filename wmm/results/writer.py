@@ -12,8 +12,13 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import WmmError
+from ..params import MAX_SAMPLES
+from ..validation import clip
 
 __all__ = [
+    "MAX_COLUMNS",
+    "MAX_LINE",
+    "MAX_ROWS",
     "read_trajectory_csv",
     "trajectory_columns",
     "write_json",
@@ -118,44 +123,132 @@ def write_trajectory_csv(
         )
 
 
-def read_trajectory_csv(path: str | Path) -> dict[str, np.ndarray]:
-    """trajectory.csv back as ``{column: (N,) array}``.
+#: Most rows of a trajectory.csv read back: 1 % more than the samples a run records at
+#: most (:data:`wmm.params.MAX_SAMPLES`); a longer file is not one wmm wrote.
+MAX_ROWS = MAX_SAMPLES + MAX_SAMPLES // 100
+#: Most columns of a trajectory.csv read back (a robot of 64 joints has about 230).
+MAX_COLUMNS = 1000
+#: [characters] longest line of a trajectory.csv read back (a row of MAX_COLUMNS numbers
+#: of "%.9g" is at most 17,000).
+MAX_LINE = 1 << 20
+
+
+def _lines(f, path: Path):
+    """The lines of ``f``, none longer than :data:`MAX_LINE` characters (a file of one
+    endless line is refused before it is held in memory)."""
+    number = 0
+    while True:
+        line = f.readline(MAX_LINE + 1)
+        if not line:
+            return
+        number += 1
+        if len(line) > MAX_LINE:
+            raise WmmError(
+                f"{path}:{number}: a line longer than {MAX_LINE} characters: not a "
+                "trajectory.csv of wmm"
+            )
+        yield line
+
+
+def read_trajectory_csv(path: str | Path, max_rows: int | None = None) -> dict[str, np.ndarray]:
+    """trajectory.csv back as ``{column: (N,) array}``, read a line at a time.
+
+    Args:
+        path: the file.
+        max_rows: keep at most this many rows (>= 2), evenly spaced through the file:
+            every ``k``-th row from the first, ``k`` a power of two, and the last row
+            (the viewer draws a long run from a few thousand samples); a file of fewer
+            rows is read whole. Memory then stays
+            below ``max_rows x columns x 8`` bytes and one line, whatever the file's
+            length; the rows between those kept are checked for their number of cells,
+            not parsed. None: every row.
 
     Raises:
-        WmmError: the file is missing, has no header, or a row that is not
-            ``len(header)`` numbers (naming the line).
+        WmmError: the file is missing, has no header, a row that is not ``len(header)``
+            numbers or has a quoted cell (naming the line), more than :data:`MAX_ROWS`
+            rows, more than :data:`MAX_COLUMNS` columns, or a line longer than
+            :data:`MAX_LINE`.
     """
     path = Path(path)
+    if max_rows is not None and max_rows < 2:
+        raise WmmError(f"read_trajectory_csv: max_rows must be >= 2, got {max_rows}")
     if not path.is_file():
         raise WmmError(f"no trajectory file {path}")
-    rows = []
     with path.open(newline="", encoding="utf-8") as f:
-        reader = csv.reader(f)
+        lines = _lines(f, path)
         try:
-            header = next(reader)
+            header = next(csv.reader([next(lines)]))
         except StopIteration:
             raise WmmError(f"{path} is empty") from None
         except (csv.Error, UnicodeDecodeError) as exc:
             raise WmmError(f"{path}:1: not a CSV header ({exc})") from None
+        n_cols = len(header)
+        if n_cols > MAX_COLUMNS:
+            raise WmmError(
+                f"{path}:1: {n_cols} columns; at most {MAX_COLUMNS}: not a trajectory.csv of wmm"
+            )
+        # Every stride-th row is kept; when the buffer is full, every other kept row is
+        # dropped and the stride doubles: the kept rows stay evenly spaced.
+        full = MAX_ROWS if max_rows is None else max_rows - 1  # the last row comes on top
+        buf = np.empty((min(full, 1024), n_cols))
+        kept, stride, index = 0, 1, -1
+        last: tuple[str, int] | None = None
         try:
-            for r in reader:
-                line = reader.line_num
-                if not r:  # a blank line (one at the end, say)
+            for line, text in enumerate(lines, start=2):
+                body = text.rstrip("\r\n")
+                if not body:  # a blank line (one at the end, say)
                     continue
-                if len(r) != len(header):
+                # wmm writes numbers and empty cells, never a quoted cell: a row is its
+                # cells split at the commas (a count of the commas, for a row not kept).
+                if '"' in body:
                     raise WmmError(
-                        f"{path}:{line}: {len(r)} cells, the header has {len(header)} "
+                        f"{path}:{line}: a quoted cell: not a trajectory.csv of wmm (numbers "
+                        "and empty cells only)"
+                    )
+                cells = body.count(",") + 1
+                if cells != n_cols:
+                    raise WmmError(
+                        f"{path}:{line}: {cells} cells, the header has {n_cols} "
                         "(a damaged or cut-off file?)"
                     )
-                try:
-                    rows.append([float(x) if x not in ("", "nan") else math.nan for x in r])
-                except ValueError:
-                    bad = next(x for x in r if x not in ("", "nan") and not _is_number(x))
-                    raise WmmError(f"{path}:{line}: {bad!r} is not a number") from None
-        except (csv.Error, UnicodeDecodeError) as exc:
-            raise WmmError(f"{path}:{reader.line_num}: not CSV ({exc})") from None
-    data = np.array(rows, dtype=float).reshape(len(rows), len(header))
+                index += 1
+                if index >= MAX_ROWS:
+                    raise WmmError(
+                        f"{path}: more than {MAX_ROWS} rows: not a trajectory.csv of wmm (a "
+                        f"run records at most {MAX_SAMPLES} samples)"
+                    )
+                last = (body, line)
+                if index % stride:
+                    continue
+                if kept == full:
+                    half = buf[0:kept:2]
+                    kept = len(half)
+                    buf[:kept] = half
+                    stride *= 2
+                    if index % stride:
+                        continue
+                if kept == len(buf):
+                    buf = np.resize(buf, (min(full, 2 * len(buf)), n_cols))
+                buf[kept] = _numbers(body, path, line)
+                kept += 1
+        except UnicodeDecodeError as exc:  # decoded a block at a time: no line to name
+            raise WmmError(f"{path}: not UTF-8 text ({exc})") from None
+    data = buf[:kept]
+    if last is not None and index % stride:  # the last row, when the stride passed it
+        data = np.vstack([data, _numbers(last[0], path, last[1])])
+    data = np.array(data, dtype=float).reshape(len(data), n_cols)
     return {name: data[:, i] for i, name in enumerate(header)}
+
+
+def _numbers(body: str, path: Path, line: int) -> list[float]:
+    """The numbers of a row's text (an empty cell or ``nan``: NaN), or a WmmError naming
+    the cell."""
+    cells = body.split(",")
+    try:
+        return [float(x) if x not in ("", "nan") else math.nan for x in cells]
+    except ValueError:
+        bad = next(x for x in cells if x not in ("", "nan") and not _is_number(x))
+        raise WmmError(f"{path}:{line}: {clip(repr(bad))} is not a number") from None
 
 
 def _is_number(text: str) -> bool:

@@ -24,6 +24,7 @@ from .live import LiveViewer
 from .markers import Markers
 
 __all__ = [
+    "VIEW_ROWS",
     "LoadedRun",
     "html_writer_for_outcome",
     "live_viewer_for_scenario",
@@ -31,6 +32,13 @@ __all__ = [
     "markers_for_outcome",
     "write_results_html",
 ]
+
+
+#: Most rows of a trajectory.csv a page is built from, evenly spaced through the file (a
+#: run of a million samples is read in a few seconds and about ``VIEW_ROWS x columns x 8``
+#: bytes): more than the page draws, at most DEFAULT_MAX_FRAMES frames
+#: (:mod:`wmm.viz.export`) and MAX_PATH_POINTS points a path (:mod:`wmm.viz.scene`).
+VIEW_ROWS = 10_000
 
 
 def markers_for_outcome(outcome) -> Markers:
@@ -153,7 +161,7 @@ def load_results(results_dir: str | Path) -> LoadedRun:
         lookahead=sc.robot.lookahead,
     )
     obstacles = list(sc.obstacles)
-    cols = read_trajectory_csv(d / "trajectory.csv")
+    cols = read_trajectory_csv(d / "trajectory.csv", max_rows=VIEW_ROWS)
     q_names = ["x_c", "y_c", "phi", *robot.arm_joint_names]
     task = ["x_e", "y_e", "z_e", "x_c", "y_c"]
     try:
