@@ -76,6 +76,11 @@ def test_the_records_of_a_real_sweep_pass(sweep_folder, records):
         (lambda r: r.update(key="0" * 16), "is not the file's name"),
         (lambda r: r.update(key=["k"]), "key: Input should be a valid string"),
         (lambda r: r.update(grid=[]), "grid"),
+        (lambda r: r.pop("measures"), "measures: missing required key 'measures'"),
+        (
+            lambda r: r.update(success=True, summary=None),
+            "summary: a run that succeeded must have its summary",
+        ),
         (lambda r: r.update(failures={"a": 1}), "failures"),
         (
             lambda r: r["summary"].update(joint_limit_violations={"j": 3}),

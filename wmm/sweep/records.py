@@ -25,7 +25,7 @@ import pydantic
 from pydantic import ConfigDict, Field, StrictBool, StrictFloat, StrictInt, StrictStr
 
 from ..errors import WmmError
-from ..validation import error_message, key_of
+from ..validation import FieldError, error_message, key_of
 
 __all__ = ["RunRecord", "SweepRecord", "validate_record", "validate_sweep_json"]
 
@@ -86,8 +86,14 @@ class RunRecord(_Open):
     success: StrictBool
     failures: list[AttemptRecord] = []
     worker: StrictStr | None = None
-    measures: dict[str, Number] = {}
-    summary: SummaryRecord | None = None
+    measures: dict[str, Number]
+    summary: SummaryRecord | None
+
+    @pydantic.model_validator(mode="after")
+    def _summary_of_a_success(self) -> RunRecord:
+        if self.success and self.summary is None:  # the report reads its time to goal
+            raise FieldError("summary", "a run that succeeded must have its summary")
+        return self
 
 
 class SpecRecord(_Open):
