@@ -706,6 +706,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise WmmError("--workers and --cluster: choose one (the cluster has its own workers)")
     if args.workers is not None and not 1 <= args.workers <= 1024:
         raise WmmError(f"--workers must be between 1 and 1024, got {args.workers}")
+    if args.cluster is not None:  # refused before the sweep file is read
+        from .sweep.pool import parse_cluster_address
+
+        parse_cluster_address(args.cluster)
     if args.out:  # a folder that is not wmm's costs no scene generated (docs/sweeps.md)
         sweep_folder(args.out).check()
     # The scenes of generate blocks are made on the local cores the runs will use.

@@ -32,6 +32,7 @@ from ..atomic import OwnedFolder
 from ..errors import OutputError
 from ..logrelay import replay
 from .pool import Task, TaskResult, run_tasks
+from .records import validate_record, validate_sweep_json
 from .spec import Run, SweepSpec
 
 __all__ = [
@@ -109,7 +110,7 @@ def read_runs(folder: str | Path) -> dict[str, dict]:
             rec = json.loads(p.read_text(encoding="utf-8"))
         except (OSError, ValueError, RecursionError):
             continue
-        if isinstance(rec, dict) and rec.get("key") == p.stem:
+        if validate_record(rec, p) is not None:  # a tampered record is run again
             runs[p.stem] = rec
     return runs
 
@@ -154,9 +155,11 @@ def _start(folder: OwnedFolder, spec: SweepSpec, new: bool = False) -> None:
     known = folder.path / "sweep.json"
     if folder.owns("sweep.json") and known.is_file():
         try:
-            other = json.loads(known.read_text(encoding="utf-8")).get("name")
-        except (OSError, ValueError, AttributeError, RecursionError):
-            other = None
+            text = json.loads(known.read_text(encoding="utf-8"))
+        except (OSError, ValueError, RecursionError):
+            text = None
+        # A sweep.json that is not one of wmm's is refused, not overwritten (exit 2).
+        other = None if text is None else validate_sweep_json(text, known, strict=True)["name"]
         if other not in (None, spec.name):
             raise OutputError(
                 f"--out {folder.path}: holds the sweep {other!r}, not {spec.name!r}; "

@@ -38,6 +38,7 @@ from ..errors import OutputError
 from ..scenario import RunSummary
 from . import paired
 from .paired import Row, wilson_interval
+from .records import validate_sweep_json
 
 __all__ = [
     "REPORT_FILES",
@@ -380,9 +381,13 @@ def _write_report(owned, records: dict[str, dict] | None) -> Path:
     folder = owned.path
     records = read_runs(folder) if records is None else records
     try:
-        sweep = json.loads((folder / "sweep.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        sweep = {"name": folder.name}
+        text = json.loads((folder / "sweep.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):
+        text = None
+    # Untrusted input: a tampered sweep.json is named in a warning and not used.
+    sweep = (None if text is None else validate_sweep_json(text, folder / "sweep.json")) or {
+        "name": folder.name
+    }
     recs = sorted(
         records.values(), key=lambda r: (r["method"], r["scenario"], str(r["seed"]), r["key"])
     )
