@@ -690,7 +690,14 @@ def _cmd_scenes_generate(args: argparse.Namespace) -> int:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .sweep import load_sweep, run_sweep, sweep_folder, write_report
+    from .sweep import (
+        finished_records,
+        load_sweep,
+        run_sweep,
+        sweep_fingerprint,
+        sweep_folder,
+        write_report,
+    )
 
     if args.report is not None:
         if args.spec is not None:
@@ -712,6 +719,18 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         parse_cluster_address(args.cluster)
     if args.out:  # a folder that is not wmm's costs no scene generated (docs/sweeps.md)
         sweep_folder(args.out).check()
+        # Nothing left to run (the same sweep file, every run recorded): no scene is
+        # generated and no run resolved again; the report is only written if it is missing.
+        done = finished_records(
+            args.out, sweep_fingerprint(args.spec, args.duration), args.retry_failed
+        )
+        if done is not None:
+            report = Path(args.out) / "report.md"
+            if not report.is_file():
+                write_report(args.out)
+            ok = sum(1 for r in done.values() if r["success"])
+            print(f"nothing to run: {len(done)} runs, {ok} succeeded; report: {report}")
+            return EXIT_OK
     # The scenes of generate blocks are made on the local cores the runs will use.
     spec = load_sweep(
         args.spec, duration=args.duration, workers=args.workers or os.cpu_count() or 1

@@ -5,13 +5,14 @@ from .execute import (
     RUN_FUNCTION,
     SweepProgress,
     default_workers,
+    finished_records,
     read_runs,
     run_sweep,
     sweep_folder,
 )
 from .pool import Attempt, Task, TaskResult, run_tasks
 from .report import REPORT_FILES, failure_cause, runs_table, wilson_interval, write_report
-from .spec import MAX_RUNS, Run, SweepFile, SweepSpec, load_sweep, run_key
+from .spec import MAX_RUNS, Run, SweepFile, SweepSpec, load_sweep, run_key, sweep_fingerprint
 
 __all__ = [
     "MAX_RUNS",
@@ -26,12 +27,14 @@ __all__ = [
     "TaskResult",
     "default_workers",
     "failure_cause",
+    "finished_records",
     "load_sweep",
     "read_runs",
     "run_key",
     "run_sweep",
     "run_tasks",
     "runs_table",
+    "sweep_fingerprint",
     "sweep_folder",
     "wilson_interval",
     "write_report",

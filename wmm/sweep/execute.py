@@ -115,6 +115,37 @@ def read_runs(folder: str | Path) -> dict[str, dict]:
     return runs
 
 
+def finished_records(
+    out: str | Path, fingerprint: str | None, retry_failed: bool = False
+) -> dict[str, dict] | None:
+    """The records of the sweep in ``out`` when nothing is left to run for the sweep file
+    whose :func:`~wmm.sweep.spec.sweep_fingerprint` is ``fingerprint`` (its sweep.json has
+    that fingerprint and every key of it has a record; with ``retry_failed``, none ended in
+    an error), else None: the sweep is then loaded and run as usual. Reads only."""
+    folder = sweep_folder(out)
+    known = folder.path / "sweep.json"
+    if fingerprint is None or not folder.exists():
+        return None
+    with folder.open():  # locked and its manifest read: only what wmm wrote there is read
+        if not folder.owns("sweep.json"):
+            return None
+        try:
+            data = validate_sweep_json(json.loads(known.read_text(encoding="utf-8")), known)
+        except (OSError, ValueError, RecursionError):
+            return None
+        if data is None or data.get("fingerprint") != fingerprint:
+            return None
+        keys = data.get("keys")
+        if not isinstance(keys, list):
+            return None
+        have = read_runs(folder.path)
+    if any(k not in have for k in keys):
+        return None
+    if retry_failed and any(have[k].get("status") == "error" for k in keys):
+        return None
+    return {k: have[k] for k in keys}
+
+
 def run_sweep(
     spec: SweepSpec,
     out: str | Path,

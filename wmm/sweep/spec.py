@@ -48,7 +48,15 @@ from ..scenario.models import Name
 from ..scenario.schema import file_error, line_of
 from ..validation import FieldError, describe, integer, invalid
 
-__all__ = ["MAX_RUNS", "MAX_SCENES", "Run", "SweepFile", "SweepSpec", "load_sweep"]
+__all__ = [
+    "MAX_RUNS",
+    "MAX_SCENES",
+    "Run",
+    "SweepFile",
+    "SweepSpec",
+    "load_sweep",
+    "sweep_fingerprint",
+]
 
 #: Most runs a sweep file may make (a typing mistake in a grid multiplies fast). Counted
 #: from the lengths (files, scene counts, methods, seeds, grid values) before anything is
@@ -303,6 +311,40 @@ def _check_size(spec: SweepFile, sources: _Sources, seeds: list, path: Path, lin
     )
 
 
+def sweep_fingerprint(path: str | Path, duration: float | None = None) -> str | None:
+    """A hash of what decides a sweep's runs, read without generating or resolving them:
+    the sweep file's bytes, the bytes of every scenario file its entries name (globs
+    expanded), ``duration`` and wmm's version (a ``generate`` block's scenes are a
+    function of its count, seed and robot under one version). None where the file cannot
+    be read as a sweep file (:func:`load_sweep` then says why).
+
+    The same fingerprint means the same runs, so a sweep folder whose ``sweep.json`` has
+    it and a record for every key has nothing left to run."""
+    from .. import __version__
+
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+        data, _ = load_yaml(path)
+    except (OSError, ScenarioError):
+        return None
+    if not isinstance(data, dict) or not isinstance(data.get("scenarios"), list):
+        return None
+    h = hashlib.sha256()
+    h.update(json.dumps({"wmm": __version__, "duration": duration}).encode())
+    h.update(raw)
+    for entry in data["scenarios"]:
+        if not isinstance(entry, str):
+            continue
+        pattern = str(Path(entry) if Path(entry).is_absolute() else path.parent / entry)
+        for f in sorted(glob.glob(pattern)) if glob.has_magic(entry) else [pattern]:
+            try:
+                h.update(f.encode() + b"\0" + Path(f).read_bytes())
+            except OSError:
+                return None  # load_sweep names the missing file
+    return h.hexdigest()
+
+
 def load_sweep(path: str | Path, duration: float | None = None, workers: int = 1) -> SweepSpec:
     """Load and validate a sweep file, and resolve every run (module docstring);
     ``duration`` [s] (``--duration``) sets every run's ``simulation.duration`` last;
@@ -360,7 +402,13 @@ def load_sweep(path: str | Path, duration: float | None = None, workers: int = 1
         keys[key] = run
         runs.append(run)
     name = spec.name or Path(path).stem
-    record = {"name": name, "file": str(path.resolve()), "spec": spec.model_dump(mode="json")}
+    record = {
+        "name": name,
+        "file": str(path.resolve()),
+        "spec": spec.model_dump(mode="json"),
+        "fingerprint": sweep_fingerprint(path, duration),
+        "keys": [r.key for r in runs],
+    }
     return SweepSpec(str(path), name, tuple(runs), record)
 
 
