@@ -330,17 +330,52 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Stdout:
+    """``sys.stdout`` while a command runs. A write or flush that fails (a closed pipe, a
+    full device) is remembered and what follows is dropped: the command goes on as if its
+    output had been read (a run still writes its results), and :func:`main` ends a success
+    with :data:`EXIT_OUTPUT`, as ``wmm.__main__`` does for the interpreter's last flush.
+    Without it, the failure would be an exception in whichever ``print`` hit it: an
+    "internal error" (exit 4) for ``wmm schema > /dev/full``."""
+
+    def __init__(self, stream) -> None:
+        self.stream = stream
+        self.failed = False
+
+    def write(self, text: str) -> int:
+        if not self.failed:
+            try:
+                return self.stream.write(text)
+            except OSError:
+                self.failed = True
+        return len(text)
+
+    def flush(self) -> None:
+        if not self.failed:
+            try:
+                self.stream.flush()
+            except OSError:
+                self.failed = True
+
+    def __getattr__(self, name: str):  # fileno, isatty, encoding, ...: the stream's
+        return getattr(self.stream, name)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``wmm`` command line with ``argv`` (``sys.argv[1:]`` when ``None``); return
-    its exit code (the module docstring's)."""
+    its exit code (the module docstring's): :data:`EXIT_OUTPUT` for a success whose
+    standard output could not be written."""
     _latch.install()
+    stdout = sys.stdout = _Stdout(sys.stdout)
     try:
-        return _main(argv)
+        code = _main(argv)
     except KeyboardInterrupt:  # landed while an error was being reported
         print("wmm: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        code = EXIT_INTERRUPTED
     finally:
+        sys.stdout = stdout.stream
         _latch.uninstall()
+    return code or (EXIT_OUTPUT if stdout.failed else EXIT_OK)
 
 
 def _main(argv: Sequence[str] | None) -> int:
@@ -596,12 +631,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     s = outcome.summary
     # The verdict before the files (the figures take a while); where the results went, once
     # they are there. A stdout that takes nothing (a closed pipe, a full device) does not
-    # cost the results: they are written all the same, and a success ends with EXIT_OUTPUT.
-    try:
-        print(s.verdict(), flush=True)
-        told = True
-    except OSError:
-        told = False
+    # cost the results: they are written all the same, and main() ends a success with
+    # EXIT_OUTPUT (its _Stdout).
+    print(s.verdict(), flush=True)
     html_writer = None
     if args.html or sc.outputs.html:
         from .viz import html_writer_for_outcome
@@ -611,14 +643,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if html is not None:
         html_writer(html)
         print(f"animation: {html}", file=sys.stderr)
-    if told:
-        print(f"  results in {out_dir}")
+    print(f"  results in {out_dir}")
     _say_why_python(args.quiet)
     if s.diverged:
         return EXIT_SIM
     if not s.success:
         return EXIT_FAILED
-    return EXIT_OK if told else EXIT_OUTPUT
+    return EXIT_OK
 
 
 def _say_why_python(quiet: bool) -> None:

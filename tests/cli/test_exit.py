@@ -43,6 +43,50 @@ def test_a_success_whose_output_cannot_be_written_is_120_and_says_nothing_more()
     assert proc.returncode == 120 and proc.stderr == "", proc
 
 
+REPO = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full here")
+@pytest.mark.parametrize("unbuffered", ["", "1"])
+@pytest.mark.parametrize(
+    "args", [["schema"], ["check", str(REPO / "urdf" / "wmm.urdf")]], ids=["schema", "check"]
+)
+def test_every_command_whose_output_cannot_be_written_ends_with_120(args, unbuffered):
+    """A command whose output fails in its own ``print`` (the schema is larger than
+    stdout's buffer; unbuffered, every write fails at once) ends as ``wmm run`` does: 120,
+    nothing on stderr, not an "internal error" (4)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    if unbuffered:
+        env["PYTHONUNBUFFERED"] = unbuffered
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run(
+            [sys.executable, "-m", "wmm", *args],
+            stdout=full,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+            timeout=300,
+        )
+    assert proc.returncode == 120 and proc.stderr == "", proc
+
+
+def test_main_from_python_gives_back_stdout_and_says_120(monkeypatch):
+    """In-process: :func:`wmm.cli.main` returns 120 for a stdout that takes nothing, and
+    leaves ``sys.stdout`` as it found it."""
+    import io
+
+    from wmm.cli import EXIT_OUTPUT, main
+
+    class Full(io.StringIO):
+        def write(self, text):
+            raise OSError(28, "No space left on device")
+
+    full = Full()
+    monkeypatch.setattr(sys, "stdout", full)
+    assert main(["schema"]) == EXIT_OUTPUT
+    assert sys.stdout is full
+
+
 def test_a_failed_command_keeps_its_code_when_stdout_takes_nothing():
     with open("/dev/full", "w") as full:
         proc = subprocess.run(
