@@ -81,6 +81,7 @@ nav:
   - Reference:
       - Scenario format: scenarios.md
       - Command line: cli.md
+      - "wmm check: a robot before its first run": check.md
       - Parameters: parameters.md
       - Model conventions and symbols: model.md
       - Errata of the paper: errata.md

@@ -11,7 +11,11 @@ The conventions a page follows:
   own argument parser, a ``python3 -m MODULE`` must name an importable module, a
   ``python3 FILE`` an existing file; any other program must be on the PATH.
 * ```yaml: parsed (safe YAML); docs/scenarios.md's own tests validate its scenarios.
-* ```text, or a fence without a language: shown, not run (output, a synopsis, a table).
+* ```text, or a fence without a language: shown, not run (output, a synopsis, a table);
+  except a ```text block whose first line is ``$ wmm ...``: a terminal session, run
+  (after the page's Python blocks, in their folder) and compared line by line: each
+  ``$ wmm ...`` is followed by what it prints (stderr, then stdout), each ``$ echo $?``
+  by the last command's exit code.
 * ``<!-- docs-test: skip (why) -->`` on the line before a fence: not run, for the
   reason given (a browser, a display, a long run).
 """
@@ -269,3 +273,70 @@ def test_files_and_tests_a_page_names_exist(page):
         defined |= {path.stem, *re.findall(r"def (test_\w+)", path.read_text(encoding="utf-8"))}
     missing += [t for t in re.findall(r"\b(test_\w+)\b", text) if t not in defined]
     assert not missing, f"{page} names what is not there: {sorted(set(missing))}"
+
+
+def _sessions(page: str) -> list[Block]:
+    return [b for b in blocks(page) if b.lang == "text" and b.code.startswith("$ wmm ")]
+
+
+def _session_lines(text: str, share: str) -> list[str]:
+    """``text``'s lines as a page shows them: example-robot-data's folder as ``...``,
+    and the residuals of ``wmm check``'s finite-difference checks (round-off, which
+    depends on the CPU's BLAS kernels) as ``<x>``."""
+    text = text.replace(share, "...")
+    text = re.sub(r"(worst (?:relative error|residual|relative symmetric part)) \S+", r"\1 <x>", text)
+    return [line.rstrip() for line in text.splitlines()]
+
+
+@pytest.mark.parametrize("page", [p for p in PAGES if _sessions(p)])
+def test_terminal_sessions_print_what_the_page_says(page, tmp_path, monkeypatch):
+    from wmm.resources import example_robot_data_share
+
+    share = str(example_robot_data_share())
+    monkeypatch.chdir(_workdir(tmp_path))
+    namespace: dict = {"__name__": "__docs__"}
+    for b in blocks(page):  # the files the sessions use (a composed URDF)
+        if b.lang == "python" and not b.skip:
+            with contextlib.redirect_stdout(io.StringIO()):
+                exec(compile(b.code, f"{page}:{b.line}", "exec"), namespace)
+    env = {**os.environ, "PYTHONPATH": str(REPO), "COLUMNS": "200"}
+    for b in _sessions(page):
+        expected: list[str] = []
+        printed: list[str] = []
+        code = None
+        for chunk in re.split(r"^\$ ", b.code, flags=re.M)[1:]:
+            command, *lines = chunk.splitlines()
+            expected += [f"$ {command}", *_session_lines("\n".join(lines), share)]
+            printed.append(f"$ {command}")
+            if command == "echo $?":
+                printed.append(str(code))
+                continue
+            argv = shlex.split(command)
+            assert argv[0] == "wmm", f"{page}:{b.line}: {command}: only wmm commands are run"
+            proc = subprocess.run(
+                [sys.executable, "-m", "wmm", *argv[1:]],
+                capture_output=True, text=True, env=env, timeout=600,
+            )  # fmt: skip
+            code = proc.returncode
+            printed += _session_lines(proc.stderr + proc.stdout, share)
+        assert printed == expected, f"{page}:{b.line} printed:\n" + "\n".join(printed)
+
+
+def test_the_session_convention():
+    share = "/x/share"
+    assert _session_lines("/x/share/example-robot-data/robots/a.urdf  \n", share) == [
+        ".../example-robot-data/robots/a.urdf"
+    ]
+    assert _session_lines("worst residual 6.9e-18 m/s (tolerance 1e-09)", share) == [
+        "worst residual <x> m/s (tolerance 1e-09)"
+    ]
+
+
+def test_the_exit_code_table_is_the_programs():
+    """docs/cli.md's table of exit codes is wmm.cli.EXIT_CODES, row for row."""
+    from wmm.cli import EXIT_CODES
+
+    text = (REPO / "docs" / "cli.md").read_text(encoding="utf-8")
+    table = text[text.index("| code | meaning |") :].split("\n\n", 1)[0].splitlines()[2:]
+    rows = [tuple(cell.strip() for cell in row.strip("|").split("|", 1)) for row in table]
+    assert rows == [(str(code), what) for code, what in EXIT_CODES.items()]

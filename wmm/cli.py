@@ -53,7 +53,8 @@ EXIT_OUTPUT = 120
 #: Every exit code of ``wmm`` and what it means: the one list, shown by every ``--help``.
 EXIT_CODES: dict[int, str] = {
     EXIT_OK: "success",
-    EXIT_FAILED: "the run finished but missed its goal (success: false in summary.json)",
+    EXIT_FAILED: "the run finished but missed its goal (success: false in summary.json); "
+    "wmm check: a check warned or failed",
     EXIT_BAD_INPUT: "bad input: usage, a malformed or inconsistent scenario, a missing file, "
     "an unreachable target",
     EXIT_SIM: "the simulation stopped abnormally (diverged, NaN, singular mass matrix)",
