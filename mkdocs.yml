@@ -100,6 +100,7 @@ nav:
           - wmm.baselines: api/baselines.md
           - wmm.viz: api/viz.md
           - wmm.params and wmm.errors: api/params.md
+          - wmm.check and wmm.model.compose: api/check.md
   - Explanation:
       - The method: method.md
       - Control and simulation: control.md

@@ -284,7 +284,9 @@ def _session_lines(text: str, share: str) -> list[str]:
     and the residuals of ``wmm check``'s finite-difference checks (round-off, which
     depends on the CPU's BLAS kernels) as ``<x>``."""
     text = text.replace(share, "...")
-    text = re.sub(r"(worst (?:relative error|residual|relative symmetric part)) \S+", r"\1 <x>", text)
+    text = re.sub(
+        r"(worst (?:relative error|residual|relative symmetric part)) \S+", r"\1 <x>", text
+    )
     return [line.rstrip() for line in text.splitlines()]
 
 

@@ -138,7 +138,12 @@ def _bench_sections_help() -> str:
 def _add_robot_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("urdf", help="URDF file, or example-robot-data:<path below robots/>")
     p.add_argument("--wheels", nargs=2, metavar=("RIGHT", "LEFT"), help="wheel joint names")
-    p.add_argument("--ee", dest="ee_frame", help="end-effector frame (default: ee_link or ee)")
+    p.add_argument(
+        "--ee",
+        dest="ee_frame",
+        help="end-effector frame, or the end of its name after a _ (default: ee_link, ee, "
+        "end_effector, tcp or tool0)",
+    )
     p.add_argument("--lookahead", type=float, help="distance d [m] of P_c ahead of the axle")
 
 
