@@ -81,6 +81,7 @@ nav:
   - Reference:
       - Scenario format: scenarios.md
       - Command line: cli.md
+      - "wmm check: a robot before its first run": check.md
       - Parameters: parameters.md
       - Model conventions and symbols: model.md
       - Errata of the paper: errata.md
@@ -99,6 +100,7 @@ nav:
           - wmm.baselines: api/baselines.md
           - wmm.viz: api/viz.md
           - wmm.params and wmm.errors: api/params.md
+          - wmm.check and wmm.model.compose: api/check.md
   - Explanation:
       - The method: method.md
       - Control and simulation: control.md
