@@ -55,7 +55,10 @@ BAD_CASES = {
     ),
     "16_control_rate.yaml": (":10: simulation.control_rate:", "must divide 1/dt"),
     "17_not_an_integer.yaml": (":9: ga.pop_size:", "must be an integer"),
-    "18_ee_frame.yaml": (":3: robot.ee_frame:", "end-effector frame 'hand' not found; the likeliest are"),
+    "18_ee_frame.yaml": (
+        ":3: robot.ee_frame:",
+        "end-effector frame 'hand' not found; the likeliest are",
+    ),
     "19_vector_length.yaml": (":7: target.ee:", "must have 3 entries, got 2"),
     "20_unsafe_tag.yaml": (":2:", "could not determine a constructor for the tag"),
     "22_box_size.yaml": (
