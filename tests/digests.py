@@ -18,7 +18,7 @@ from pathlib import Path
 __all__ = ["MACHINE_KEYS", "canonical_summary", "fingerprint", "folder_digests"]
 
 #: summary.json keys (at any depth) that depend on the machine, the install or the release,
-#: not the run (``kernel``: whether wmm-accel's compiled stages ran, wmm.model.compiled).
+#: not the run (``kernel``: which stage evaluation ran, in summaries of older versions).
 MACHINE_KEYS = frozenset({"wall_time_s", "real_time_factor", "wmm_version", "kernel"})
 
 

@@ -39,15 +39,9 @@ def with_reference_integrator(path: Path, copy: Path) -> Path:
     return copy
 
 
-#: The environment of a run whose results are compared with the stored digests: the Python
-#: path (the digests are its results; wmm-accel's compiled evaluations agree with it to
-#: round-off only, which tests/model/test_compiled.py and the compiled-stage guards check).
-PYTHON_PATH_ENV = {"WMM_COMPILED": "0"}
-
-
 class ShippedRuns:
     """Each shipped scenario, run once through the command line; the paper's with
-    ``simulation: {integrator: reference}`` and the Python path (the digest test checks it
+    ``simulation: {integrator: reference}`` (the digest test checks it
     against the stored results, which are that integrator's), the others with the default
     integrator."""
 
@@ -61,7 +55,7 @@ class ShippedRuns:
         self._threads: list[threading.Thread] = []
         self._closed = False
         #: The environment the runs get, taken once before any test runs: a run must not
-        #: see a variable a test sets meanwhile (monkeypatch's WMM_COMPILED=0), and a
+        #: see a variable a test sets meanwhile (monkeypatch's), and a
         #: process started with the environment inherited reads the C ``environ`` while the
         #: main thread may change it (a run failed to start, "[Errno 14] Bad address").
         self._env: dict[str, str] = {}
@@ -77,7 +71,6 @@ class ShippedRuns:
             env = None
             if path.stem == "imece2014":
                 path = with_reference_integrator(path, d.parent / "imece2014.yaml")
-                env = PYTHON_PATH_ENV
             argv = [sys.executable, "-m", "wmm", "run", str(path), "--out", str(d), "--quiet"]
             self._jobs[path.stem] = (argv, d, env)
         # The longest first: the paper's, on the reference integrator.

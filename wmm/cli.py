@@ -547,22 +547,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
             print(f"animation: {html}", file=sys.stderr)
         if told:
             print(f"  results in {out_dir}")
-        _say_why_python(args.quiet)
         if s.diverged:
             return EXIT_SIM
         if not s.success:
             return EXIT_FAILED
         return EXIT_OK if told else EXIT_OUTPUT
-
-
-def _say_why_python(quiet: bool) -> None:
-    """One line on stderr when the compiled kernel (./accel) could not serve the run, unless
-    the user chose the Python path (WMM_COMPILED=0) or asked for quiet."""
-    from .model import compiled
-
-    ok, why = compiled.status()
-    if not (ok or quiet or compiled.ENV in why):
-        print(f"note: the Python path ran (the same results, slower): {why}", file=sys.stderr)
 
 
 def _cmd_view(args: argparse.Namespace) -> int:

@@ -81,23 +81,13 @@ def test_bench_json_quick(capsys):
         )
 
 
-def test_bench_times_the_joint_guard_both_ways_and_leaves_the_environment(paper_robot):
-    """The planning section's guard row (speed not asserted): the compiled calls against the
-    Python path's in the same run, WMM_COMPILED as it was after."""
-    import os
-
+def test_bench_times_the_joint_guard(paper_robot):
+    """The planning section's guard row (speed not asserted): a time per call."""
     from wmm.bench.planning import _guard_row
-    from wmm.model import compiled
 
-    before = os.environ.get(compiled.ENV)
     row = _guard_row(paper_robot, quick=True)
-    assert os.environ.get(compiled.ENV) == before
     assert row.section == "planning" and row.value > 0 and row.unit == "us"
-    if hasattr(compiled.arm_kernel(paper_robot), "task_inverse"):
-        assert row.name.endswith("compiled") and row.baseline > 0
-        assert row.ratio == pytest.approx(row.value / row.baseline)
-    else:
-        assert row.name.endswith("Python") and "no compiled guard" in row.note
+    assert row.name == "joint guard call (route guide)" and row.baseline is None
 
 
 def test_bench_unknown_section(capsys):

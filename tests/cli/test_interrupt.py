@@ -4,17 +4,14 @@ The delay sweeps wmm's start-up (imports of Pinocchio, trimesh and yourdfpy, the
 the scene, the target's GA) into the run; at every delay the program must print exactly
 ``wmm: interrupted`` and end by SIGINT (a shell's ``$?`` is 130), leaving no results
 folder and no temporary folder. The outcome does not depend on where the signal lands,
-so the test does not depend on the machine's speed or load. The runs take the Python path
-(``WMM_COMPILED=0``: 9-10 s on the development machine of 2026-12-24, where the compiled
-run ends 3 s after the ready line), so that the longest delay still lands in the
-simulation; a run that has ended before the signal anyway (a much faster machine) must
+so the test does not depend on the machine's speed or load. The longest delay lands in
+the simulation of the paper's scenario on a machine like the development one; a run that has ended before the signal anyway (a much faster machine) must
 have ended complete: exit 0, the verdict, every file. A run that exits 0 after the
 signal was sent to it (wmm ignoring the Ctrl-C) fails.
 """
 
 from __future__ import annotations
 
-import os
 import signal
 import time
 
@@ -46,7 +43,6 @@ def test_ctrl_c_anywhere_ends_by_sigint_with_one_line_and_writes_nothing(repo, t
     proc, ready = spawn_wmm(
         ["run", repo / "scenarios" / "imece2014.yaml", "--out", out, "--quiet"],
         cwd=tmp_path,
-        env={**os.environ, "WMM_COMPILED": "0"},
     )
     time.sleep(max(0.0, ready + delay - time.monotonic()))
     ended = proc.poll() is not None

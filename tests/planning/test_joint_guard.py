@@ -1,5 +1,4 @@
-"""Joint limits on the planned motion of the paper's robot (wmm.planning.limits, issue 12
-item 5): the guard leaves a command alone away from the limits, bounds the rate towards a
+"""Joint limits on the planned motion of the paper's robot (wmm.planning.limits): the guard leaves a command alone away from the limits, bounds the rate towards a
 limit as its damper says, and holds a joint that the planned motion would take past its
 limit, where the unguarded planner takes it through."""
 
@@ -17,25 +16,6 @@ from wmm.planning.limits import LimitGuard
 from wmm.sim import run_kinematic
 
 ZONE, STOP, RATE = 0.05, 0.01, 0.5
-
-
-def _has_compiled_guard(robot) -> bool:
-    from wmm.model import compiled
-
-    return hasattr(compiled.arm_kernel(robot), "task_inverse")  # None: the Python path
-
-
-@pytest.fixture(params=["compiled", "python"])
-def kernel_path(request, monkeypatch, paper_robot):
-    """The guard's kinematics by wmm-accel (``task_inverse``, the batched ``kinematics``;
-    issue 13) or by the Python path (``WMM_COMPILED=0``)."""
-    from wmm.model import compiled
-
-    if request.param == "python":
-        monkeypatch.setenv(compiled.ENV, "0")
-    elif not _has_compiled_guard(paper_robot):
-        pytest.skip(f"no compiled guard ({compiled.status()[1]}; wmm-accel >= 0.4.0 has one)")
-    return request.param
 
 
 def _guard(robot) -> LimitGuard:
@@ -68,7 +48,7 @@ def test_the_predicted_joints_are_those_at_the_planners_point(paper_robot):
         assert errors[0] < 1e-3 * 0.2 and errors[1] < errors[0] / 30, errors
 
 
-def test_the_rate_towards_a_limit_is_bounded_and_the_rest_kept(paper_robot, kernel_path):
+def test_the_rate_towards_a_limit_is_bounded_and_the_rest_kept(paper_robot):
     """joint_2 0.03 rad from its upper limit, a command that turns it up at 0.3 rad/s: the
     bounded command turns it no faster than the damper allows, and it is the nearest
     such command (what is taken away is along the bounded row only)."""
@@ -133,7 +113,7 @@ def _w(robot, q) -> float:
     return manipulability(robot.arm_position_jacobian(q))
 
 
-def test_the_manipulability_gradient_is_its_derivative(paper_robot, kernel_path):
+def test_the_manipulability_gradient_is_its_derivative(paper_robot):
     """Taylor: w(q + eps d) - w(q) - eps g.d falls as eps^2 (a tenth of eps, a hundredth)."""
     guard = _singular_guard(paper_robot)
     rng = np.random.default_rng(5)
@@ -149,7 +129,7 @@ def test_the_manipulability_gradient_is_its_derivative(paper_robot, kernel_path)
         assert rest[1] < rest[0] / 50, rest
 
 
-def test_the_configuration_at_the_planners_point_reaches_it(paper_robot, kernel_path):
+def test_the_configuration_at_the_planners_point_reaches_it(paper_robot):
     """Newton's steps from the first-order joints: the task position of the predicted
     configuration is the planner's point to far better than the first-order step's."""
     robot, guard = paper_robot, _singular_guard(paper_robot)
@@ -173,7 +153,7 @@ def test_far_from_a_singularity_the_command_is_the_same_object(paper_robot):
     assert res.manipulability == pytest.approx(_w(paper_robot, q), abs=1e-12)
 
 
-def test_inside_the_zone_the_fall_is_bounded_and_the_rest_kept(paper_robot, kernel_path):
+def test_inside_the_zone_the_fall_is_bounded_and_the_rest_kept(paper_robot):
     """The arm nearly stretched (w between the stop and the zone's edge), a command that
     stretches it: the bounded command lowers w no faster than the damper allows, it is the
     nearest such command, and a command that bends the arm is left alone."""
@@ -227,64 +207,32 @@ def test_the_singularity_dampers_stop_must_be_inside_its_zone():
         PlannerParams(singular_zone=0.05, singular_stop=0.05)
 
 
-def test_the_compiled_guard_is_the_python_guard(paper_robot, monkeypatch):
-    """wmm-accel's task_inverse, guard_predict and batched kinematics (issue 13) against the
-    Python path, at random configurations (a third of them beside the stretched arm; J^-1
-    damped at 24), each with a planner's lead and a command: X, J^-1, the predicted joints,
-    the configuration after Newton's steps, w and its gradient the same to round-off, and the
-    same command, flags and bounds. Undamped, J^-1 J = I (the inverse of the Jacobian, not
-    of another matrix)."""
-    from wmm.model import compiled
-
-    if not _has_compiled_guard(paper_robot):
-        pytest.skip(f"no compiled guard ({compiled.status()[1]}; wmm-accel >= 0.4.0 has one)")
+def test_the_guards_inverse_is_the_jacobians(paper_robot):
+    """At random configurations (a third of them beside the stretched arm), the guard's
+    J^-1: undamped, J^-1 J = I (the inverse of the Jacobian, not of another matrix); damped
+    below the threshold, its largest singular value at most 1/sigma_threshold (the variable
+    damping bounds the joint rates a task step asks for)."""
     robot = paper_robot
     rng = np.random.default_rng(11)
-    thr = 0.03  # [m/rad]: below it at 23 of the 60 configurations (damped)
+    thr = 0.03  # [m/rad]: below it at about a third of the 60 configurations (damped)
     guard = LimitGuard(robot, ZONE, STOP, RATE, thr, S_ZONE, S_STOP, S_RATE, PERIOD)
-    cases, damped, held = [], 0, 0
+    damped = 0
     for i in range(60):
         arm = [rng.uniform(-2.5, 2.5), rng.uniform(-1.4, 1.4), -rng.uniform(0.3, 2.5)]
         if i % 3 == 0:
             arm[2] = -rng.uniform(0.0, 0.08)  # beside the stretched arm
         q = np.array([*rng.uniform(-3, 3, 2), rng.uniform(-3, 3), *arm])
-        Z = robot.task_position(q) + rng.normal(scale=0.01, size=5)
-        cases.append((q, Z, rng.normal(scale=0.2, size=5)))
-
-    def apply():
-        out = []
-        for q, Z, u in cases:
-            guard._known.clear()
-            X, inverse = guard._terms(q)
-            first = q[3:] + inverse[2:] @ (Z - X)
-            out.append(
-                (X, inverse, guard.manipulability_gradient(q), guard(q, Z, u),
-                 guard.configuration_at(q, Z, first))
-            )  # fmt: skip
-        return out
-
-    fast = apply()
-    monkeypatch.setenv(compiled.ENV, "0")
-    slow = apply()
-    for (q, _, _), a, b in zip(cases, fast, slow, strict=True):
-        np.testing.assert_allclose(a[0], b[0], rtol=0, atol=1e-14)
-        scale = np.abs(b[1]).max()
-        np.testing.assert_allclose(a[1], b[1], rtol=0, atol=1e-12 * scale)
-        s = np.linalg.svd(robot.task_jacobian(q), compute_uv=False)
+        guard._known.clear()
+        X, inverse = guard._terms(q)
+        np.testing.assert_allclose(X, robot.task_position(q), rtol=0, atol=1e-14)
+        J = robot.task_jacobian(q)
+        s = np.linalg.svd(J, compute_uv=False)
         if s[-1] >= thr:
-            np.testing.assert_allclose(a[1] @ robot.task_jacobian(q), np.eye(5), atol=1e-9)
+            np.testing.assert_allclose(inverse @ J, np.eye(5), atol=1e-9)
         else:
             damped += 1
-        assert a[2][0] == pytest.approx(b[2][0], rel=1e-12, abs=1e-15)
-        np.testing.assert_allclose(a[2][1], b[2][1], rtol=0, atol=1e-8)
-        ra, rb = a[3], b[3]
-        assert (ra.held, ra.near.tolist()) == (rb.held, rb.near.tolist())
-        np.testing.assert_allclose(ra.predicted, rb.predicted, rtol=0, atol=1e-10)
-        np.testing.assert_allclose(ra.command, rb.command, rtol=0, atol=1e-9)
-        held += ra.held
-        np.testing.assert_allclose(a[4], b[4], rtol=0, atol=1e-10)  # Newton's steps
-    # Both branches and held commands compared (measured: 24 damped of 60, 20 held).
-    assert 5 <= damped <= len(cases) - 5 and held >= 5, (damped, held)
+            assert np.linalg.norm(inverse, 2) <= (1.0 + 1e-9) / thr
+    assert 5 <= damped <= 55, damped
 
 
 @pytest.mark.parametrize(
@@ -294,7 +242,7 @@ def test_the_compiled_guard_is_the_python_guard(paper_robot, monkeypatch):
         ([0.02, 0.0, 0.0, 0.0, 0.0], 1),  # the first taken, the second rejected
     ],
 )
-def test_a_newton_step_that_overshoots_is_not_taken(paper_robot, kernel_path, lead, taken):
+def test_a_newton_step_that_overshoots_is_not_taken(paper_robot, lead, taken):
     """Beside the stretched arm (theta_3 = -0.01) a step of the configuration's Newton
     iteration can take X(q) farther from the planner's point: such a step is not taken, on
     both paths (found with the review's grid of leads; the two paths agree to 1e-15 there).

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers import REPO, TESTS, free_scenario_text
-from shipped import PYTHON_PATH_ENV, RUNS, SCENARIOS
+from shipped import RUNS, SCENARIOS
 
 from wmm.cli import EXIT_BAD_INPUT, EXIT_OK, main
 from wmm.results import PLOT_FILES
@@ -243,8 +243,8 @@ def test_shipped_scenarios_run_and_succeed(runs, path):
 
 def _reference_run(name: str, out: Path) -> Path:
     """The shipped scenario ``name`` run with ``simulation: {integrator: reference}`` (RK4 at
-    1 ms, the controller at 1 kHz: the scheme the stored digests were made with) on the
-    Python path, its results written to ``out`` as ``wmm run`` writes them."""
+    1 ms, the controller at 1 kHz: the scheme the stored digests were made with), its
+    results written to ``out`` as ``wmm run`` writes them."""
     from wmm.results import save_outcome
     from wmm.scenario import load_scenario, run_scenario
 
@@ -252,10 +252,7 @@ def _reference_run(name: str, out: Path) -> Path:
     sc = dataclasses.replace(
         sc, simulation=dataclasses.replace(sc.simulation, integrator="reference")
     )
-    with pytest.MonkeyPatch.context() as mp:  # the Python path: the digests' (tests/shipped.py)
-        for k, v in PYTHON_PATH_ENV.items():
-            mp.setenv(k, v)
-        save_outcome(run_scenario(sc), out)
+    save_outcome(run_scenario(sc), out)
     return out
 
 
@@ -341,40 +338,6 @@ def test_paper_scenario_adaptive_matches_the_reference_integrator(runs, tmp_path
     err_b = np.linalg.norm(np.column_stack([b[n][ib] for n in names]), axis=1)
     worst = int(np.argmax(np.abs(err_a - err_b)))
     assert abs(err_a[worst] - err_b[worst]) < 5e-4, (common[worst], err_a[worst], err_b[worst])
-
-
-@pytest.mark.parametrize("name", ["imece2014", "tiago"])
-def test_scenario_with_compiled_stages_is_the_python_run(name, monkeypatch):
-    """The guard of the compiled stage evaluation (wmm-accel, issue 13): the paper's scenario
-    and TIAGo's with the adaptive integrator, the stages compiled and in Python: the same
-    stop and GA calls, the stop within two samples of each other (round-off can move the
-    sample at which the goal's tolerance is met; measured: the same sample), the same sample
-    times; the states and the tracking error within 0.1 mm of each other at every common
-    sample (round-off apart: measured 1.7 um at most in the paper's platform position, 19 nm
-    in its tracking error; TIAGo 0.77 um), and each summary says which kernel ran."""
-    from wmm.model import compiled
-    from wmm.scenario import load_scenario, run_scenario
-
-    if not compiled.status()[0]:
-        pytest.skip(f"no compiled kernel: {compiled.status()[1]}")
-    sc = _without_the_ga_clock(load_scenario(REPO / "scenarios" / f"{name}.yaml"))
-    a = run_scenario(sc)
-    monkeypatch.setenv(compiled.ENV, "0")
-    b = run_scenario(sc)
-    assert (a.summary.kernel, b.summary.kernel) == ("compiled", "python")
-    for key in ("status", "goal_reached", "ga_calls"):
-        assert getattr(a.summary, key) == getattr(b.summary, key), key
-    assert a.summary.reason.split(" at t = ")[0] == b.summary.reason.split(" at t = ")[0]
-    ta, tb = a.trajectory, b.trajectory
-    n = min(len(ta.t), len(tb.t))
-    assert abs(len(ta.t) - len(tb.t)) <= 2 and n > 1000
-    assert np.array_equal(ta.t[:n], tb.t[:n])
-    assert ta.extras["python_stages"] < 0.05 * ta.extras["evaluations"]
-    for name in ("q", "X"):
-        gap = np.abs(getattr(ta, name)[:n] - getattr(tb, name)[:n]).max()
-        assert gap < 1e-4, (name, gap)
-    err = np.abs(np.linalg.norm(ta.e[:n], axis=1) - np.linalg.norm(tb.e[:n], axis=1)).max()
-    assert err < 1e-4, err
 
 
 def test_paper_scenario_reproduction_criteria(runs):

@@ -42,9 +42,9 @@ from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
+from scipy.linalg import lapack
 
 from ..errors import ConfigurationError
-from ..model.lapack import lapack
 
 __all__ = ["ManipulabilityGradient", "arm_position_hessian", "manipulability_gradient"]
 

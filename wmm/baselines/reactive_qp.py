@@ -50,11 +50,11 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 import qpsolvers
+from scipy.linalg import lapack
 
 from ..collision import RobotGeometry, Scene, ground_bodies, ground_distances
 from ..errors import ControlError
 from ..model.kernel import RobotKernel, TaskTerms
-from ..model.lapack import lapack
 from ..model.robot import Robot
 from ..params import ControlParams
 from ..task import ControlOutput, TaskReference

@@ -22,7 +22,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pinocchio as pin
 
-from ..model import Robot, compiled
+from ..model import Robot
 from .collision import bench_collision
 from .control import bench_control
 from .end_to_end import bench_end_to_end
@@ -76,8 +76,6 @@ def machine_info() -> dict:
         "cpus": os.cpu_count(),
         "pinocchio": pin.__version__,
         "numpy": np.__version__,
-        # the adaptive integrator's stage evaluation (wmm.model.compiled)
-        "stages": compiled.status()[1],
     }
 
 

@@ -8,8 +8,7 @@ step (:func:`wmm.bench.control.bare_step`), timed in the same run: what the pape
 motion would cost if the reference integrator's 1 ms step did nothing but its
 Pinocchio calls.
 
-Then the same scenario in this process (imports done), once per integrator (and, with
-wmm-accel installed, the adaptive one again with its Python stages), split
+Then the same scenario in this process (imports done), once per integrator, split
 into its phases: the simulation loop (planner and GA calls during the motion
 included), the GA calls, the post-run checks and the files (summary, CSV, plots).
 
@@ -34,9 +33,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from ..model import Robot, compiled
+from ..model import Robot
 from .control import bare_step, tracking_start
-from .timing import BenchResult, python_path, time_call
+from .timing import BenchResult, time_call
 
 __all__ = ["PAPER_SCENARIO", "bench_end_to_end", "on_one_core", "stale_bytecode"]
 
@@ -271,21 +270,13 @@ def _bench(robot: Robot, quick: bool, core: int | None) -> list[BenchResult]:
             ]
         # ---- in this process, by integrator and phase
         phases = {}
-        # (label, integrator, the Python stages forced): with wmm-accel, the adaptive run
-        # once with its compiled stages and once without (wmm.model.compiled).
-        variants = [("adaptive", "adaptive", False)]
-        if compiled.status()[0]:
-            variants.append(("adaptive, Python stages", "adaptive", True))
-        if not quick:
-            variants.append(("reference", "reference", False))
-        for label, integrator, python_stages in variants:
+        for label in ("adaptive",) if quick else ("adaptive", "reference"):
             s = dataclasses.replace(
-                sc, simulation=dataclasses.replace(sc.simulation, integrator=integrator)
+                sc, simulation=dataclasses.replace(sc.simulation, integrator=label)
             )
-            with python_path(python_stages):
-                t0, p0 = time.perf_counter(), time.process_time()
-                outcome = run_scenario(s)
-                t1, p1 = time.perf_counter(), time.process_time()
+            t0, p0 = time.perf_counter(), time.process_time()
+            outcome = run_scenario(s)
+            t1, p1 = time.perf_counter(), time.process_time()
             save_outcome(outcome, Path(tmp) / "in-process" / str(len(phases)))
             t2, p2 = time.perf_counter(), time.process_time()
             traj = outcome.trajectory

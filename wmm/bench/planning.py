@@ -8,8 +8,7 @@ their gradients. The fields are those of :mod:`wmm.bench.collision` (constant
 density), so only the broad phase sees the obstacle count grow.
 
 The guard (:class:`~wmm.planning.limits.LimitGuard`, robots without a null space) is
-timed with wmm-accel's kinematics against its Python path in alternating batches of the
-same calls (issue 13: it was a third of a generated scene's run).
+timed on its own: it is a large part of a route-guided run on such a robot.
 """
 
 from __future__ import annotations
@@ -17,12 +16,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..collision import RobotGeometry, Scene
-from ..model import Robot, compiled
+from ..model import Robot
 from ..params import ControlParams, PlannerParams, PotentialParams
 from ..planning import PotentialField
 from ..planning.limits import LimitGuard
 from .collision import OBSTACLE_COUNTS, cylinder_field, field_half_width
-from .timing import BenchResult, python_path, time_call
+from .timing import BenchResult, time_call
 
 __all__ = ["bench_planning"]
 
@@ -70,7 +69,7 @@ def bench_planning(robot: Robot, quick: bool = False) -> list[BenchResult]:
 
 def _guard_row(robot: Robot, quick: bool) -> BenchResult:
     """One call of the route guide's joint guard with the default planner and control
-    parameters (the singularity damper on), compiled against the Python path."""
+    parameters (the singularity damper on)."""
     p, c = PlannerParams(), ControlParams()
     guard = LimitGuard(
         robot, p.limit_zone, p.limit_stop, p.limit_rate, c.sigma_threshold,
@@ -89,21 +88,8 @@ def _guard_row(robot: Robot, quick: bool) -> BenchResult:
             guard(q, Z, u)
 
     number, repeat = (5, 3) if quick else (25, 7)
-    if not hasattr(compiled.arm_kernel(robot), "task_inverse"):
-        t = time_call(batch, number, repeat) / len(cases)
-        why = compiled.status()[1] if not compiled.status()[0] else "wmm-accel < 0.4.0"
-        return BenchResult(
-            "planning", robot.name, "joint guard call (route guide), Python", t * 1e6, "us",
-            note=f"no compiled guard: {why}",
-        )  # fmt: skip
-    best_c = best_py = float("inf")
-    for _ in range(repeat):
-        best_c = min(best_c, time_call(batch, number, 1))
-        with python_path():
-            best_py = min(best_py, time_call(batch, number, 1))
-    t, tb = best_c / len(cases), best_py / len(cases)
+    t = time_call(batch, number, repeat) / len(cases)
     return BenchResult(
-        "planning", robot.name, "joint guard call (route guide), compiled", t * 1e6, "us",
-        tb * 1e6, t / tb, "baseline: the same calls on the Python path (WMM_COMPILED=0), "
-        "alternating batches; 20 random configurations with a planner's lead and a command",
+        "planning", robot.name, "joint guard call (route guide)", t * 1e6, "us",
+        note="20 random configurations with a planner's lead and a command",
     )  # fmt: skip

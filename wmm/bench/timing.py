@@ -9,13 +9,11 @@ the absolute times are not.
 
 from __future__ import annotations
 
-import contextlib
-import os
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
-__all__ = ["BenchResult", "python_path", "time_call", "time_pair"]
+__all__ = ["BenchResult", "time_call", "time_pair"]
 
 
 @dataclass(frozen=True)
@@ -66,23 +64,3 @@ def time_pair(
         best_fn = min(best_fn, time_call(fn, number, 1))
         best_bare = min(best_bare, time_call(bare, number, 1))
     return best_fn, best_bare
-
-
-@contextlib.contextmanager
-def python_path(on: bool = True):
-    """``WMM_COMPILED=0`` within the block when ``on`` (wmm's Python path instead of
-    wmm-accel's compiled calls, :mod:`wmm.model.compiled`); the variable as it was after."""
-    from ..model import compiled
-
-    if not on:
-        yield
-        return
-    before = os.environ.get(compiled.ENV)
-    os.environ[compiled.ENV] = "0"
-    try:
-        yield
-    finally:
-        if before is None:
-            del os.environ[compiled.ENV]
-        else:
-            os.environ[compiled.ENV] = before

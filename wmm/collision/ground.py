@@ -21,7 +21,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..model import compiled
 from .robot_geometry import RobotGeometry
 
 __all__ = [
@@ -153,23 +152,6 @@ def ground_heights(
     return out
 
 
-_GROUND_KERNELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def _compiled_ground(geometry: RobotGeometry):
-    """wmm-accel's ``FieldKernel`` of ``geometry`` without obstacles (its ``ground_rows``), or
-    ``None`` for the Python path."""
-    cls = compiled.field_kernel_class()
-    if cls is None or geometry.compiled_kernel() is None:
-        return None
-    kernel = _GROUND_KERNELS.get(geometry)
-    if kernel is None:
-        none = np.zeros(geometry.n_bodies, dtype=bool)
-        empty = (np.zeros((0, 5)), np.zeros((0, 15)), np.zeros((0, 4)))
-        kernel = _GROUND_KERNELS[geometry] = geometry.field_kernel(cls, none, none, empty)
-    return kernel
-
-
 def platform_bodies(geometry: RobotGeometry) -> np.ndarray:
     """(n_bodies,) True for the bodies the platform carries alone (their Pinocchio parent
     is the planar root joint or a wheel joint): they stand on the ground."""
@@ -216,14 +198,6 @@ def ground_clearances(
     arm = ground_bodies(geometry) if bodies is None else np.asarray(bodies, dtype=bool)
     out = np.full(len(Q), np.inf)
     if not arm.any():
-        return out
-    kernel = _compiled_ground(geometry)
-    if kernel is not None and Q.shape[1] == geometry.robot.nq and np.isfinite(Q).all():
-        # wmm-accel: every row in one call (the same formulas; bad rows go the Python way,
-        # which names them)
-        kernel.ground_rows(
-            geometry.compiled_kernel(), np.ascontiguousarray(Q), [bool(b) for b in arm], out
-        )
         return out
     for i, q in enumerate(Q):
         R, p, _ = geometry.element_poses_and_task(q)

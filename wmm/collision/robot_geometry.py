@@ -30,7 +30,6 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ConfigurationError, ModelError, format_choices
-from ..model import compiled
 from ..model.robot import Robot
 from ..model.urdf_info import Shape
 from .convex import ConvexHull, fcl_convex, load_convex_hull
@@ -174,8 +173,6 @@ class RobotGeometry:
         self.element_of_geometry: Mapping[int, int] = MappingProxyType(
             {id(e.geometry): k for k, e in enumerate(elements)}
         )
-        #: wmm-accel's kernel of the element poses, built at first use (wmm.model.compiled).
-        self._compiled = None
         self._manager = fcl.DynamicAABBTreeCollisionManager()
         self._manager.registerObjects([e.object for e in elements])
         self._manager.setup()
@@ -217,13 +214,9 @@ class RobotGeometry:
         Raises:
             ConfigurationError: ``q`` has the wrong shape or non-finite entries.
         """
-        if self.compiled_kernel() is not None:
-            R, p, _ = self.element_poses_and_task(q)  # checks q
-            self.set_element_poses(R, p)  # q is set below
-        else:
-            q_full = self.robot.full_configuration(q)  # checks q
-            pin.framesForwardKinematics(self.robot.model, self._data, q_full)
-            self._place()
+        q_full = self.robot.full_configuration(q)  # checks q
+        pin.framesForwardKinematics(self.robot.model, self._data, q_full)
+        self._place()
         q = np.array(q, dtype=float)
         q.setflags(write=False)
         self.q = q
@@ -286,105 +279,33 @@ class RobotGeometry:
     def element_poses_and_task(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`element_poses` without the Pinocchio data: ``(rotations (n, 3, 3),
         translations (n, 3), X (5,))``, ``X`` the task position ``[x_e, y_e, z_e, x_c,
-        y_c]`` at ``q``. With wmm-accel, one compiled call (the same forward kinematics and
-        SE3 products: the same numbers, tests/model/test_compiled.py).
+        y_c]`` at ``q``.
 
         Raises:
             ConfigurationError: ``q`` has the wrong shape or non-finite entries.
         """
-        fast = self.compiled_kernel()
-        if fast is None:
-            R, p, data = self.element_poses(q)
-            oMf = data.oMf
-            X = np.concatenate(
-                [
-                    oMf[self.robot.ee_frame_id].translation,
-                    oMf[self.robot.platform_frame_id].translation[:2],
-                ]
-            )
-            return R, p, X
-        q = self.robot.check_q(q)
-        n = len(self._placements)
-        R, p, X = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty(5)
-        fast.element_poses(q, R.reshape(n, 9), p, X)
+        R, p, data = self.element_poses(q)
+        oMf = data.oMf
+        X = np.concatenate(
+            [
+                oMf[self.robot.ee_frame_id].translation,
+                oMf[self.robot.platform_frame_id].translation[:2],
+            ]
+        )
         return R, p, X
 
     def element_poses_rows(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`element_poses_and_task` at every row of ``Q`` (N, nq), without the task
-        positions: ``(rotations (N, n, 3, 3), translations (N, n, 3))``; with wmm-accel one
-        compiled call for all rows (the same numbers as row by row).
+        positions: ``(rotations (N, n, 3, 3), translations (N, n, 3))``.
 
         Raises:
             ConfigurationError: a row has the wrong length or non-finite entries.
         """
         Q = np.asarray(Q, dtype=float)
         n = len(self._placements)
-        fast = self.compiled_kernel()
-        if fast is None or Q.ndim != 2:
-            rows = [self.element_poses_and_task(q) for q in Q]  # checks each row
-            R = np.array([r for r, _, _ in rows]).reshape(len(Q), n, 3, 3)
-            return R, np.array([p for _, p, _ in rows]).reshape(len(Q), n, 3)
-        if Q.shape[1] != self.robot.nq or not np.isfinite(Q).all():
-            bad = next(
-                i
-                for i, q in enumerate(Q)
-                if q.shape != (self.robot.nq,) or not np.isfinite(q).all()
-            )
-            self.robot.check_q(Q[bad], f"row {bad} of Q")  # raises, naming it
-        R, p = np.empty((len(Q), n, 3, 3)), np.empty((len(Q), n, 3))
-        fast.element_poses_rows(np.ascontiguousarray(Q), R.reshape(-1, 9), p.reshape(-1, 3))
-        return R, p
-
-    def field_kernel(self, cls, on_platform, arm, obstacles):
-        """A ``wmm_accel.FieldKernel`` (``cls``) for these elements: the bodies with weight 0
-        ``on_platform`` and those the ground repels ``arm`` (n_bodies,) bools, and the
-        screen's obstacles ``(cylinders, boxes, balls)`` of
-        :meth:`ObstacleBounds.packed <wmm.collision.screen.ObstacleBounds.packed>`."""
-        codes = {"sphere": 0, "cylinder": 1, "box": 2, "convex": 3}
-        shape = np.zeros((len(self.elements), 3))
-        hulls = []
-        for k, e in enumerate(self.elements):
-            if e.kind == "sphere":
-                shape[k, 0] = e.size[0]
-            elif e.kind == "cylinder":
-                shape[k, :2] = e.size[0], 0.5 * e.size[1]
-            elif e.kind == "box":
-                shape[k] = 0.5 * np.asarray(e.size, dtype=float)
-            verts = e.hull.vertices if e.kind == "convex" else np.zeros((0, 3))
-            hulls.append(np.ascontiguousarray(verts, dtype=float))
-        cyl, box, ball = (np.ascontiguousarray(a, dtype=float) for a in obstacles)
-        return cls(
-            [int(b) for b in self.body_of_element],
-            int(self.n_bodies),
-            [bool(b) for b in on_platform],
-            [bool(b) for b in arm],
-            [codes[e.kind] for e in self.elements],
-            shape,
-            hulls,
-            np.asarray(self.element_radii, dtype=float),
-            cyl,
-            box,
-            ball,
-        )
-
-    def compiled_kernel(self):
-        """wmm-accel's ``StageKernel`` with this geometry's elements (the kernel of
-        :meth:`element_poses_and_task`), or ``None`` for the Python path
-        (:mod:`wmm.model.compiled`)."""
-        if not compiled.status()[0]:
-            return None
-        if self._compiled is None:
-            k = compiled.build(self.robot)
-            origins = np.array(
-                [np.eye(4) if o is None else o.homogeneous for _, o, _ in self._placements]
-            ).reshape(len(self._placements), 16)
-            k.set_elements(
-                [int(f) for f, _, _ in self._placements],
-                np.ascontiguousarray(origins),
-                [o is None for _, o, _ in self._placements],
-            )
-            self._compiled = k
-        return self._compiled
+        rows = [self.element_poses_and_task(q) for q in Q]  # checks each row
+        R = np.array([r for r, _, _ in rows]).reshape(len(Q), n, 3, 3)
+        return R, np.array([p for _, p, _ in rows]).reshape(len(Q), n, 3)
 
     def set_element_poses(self, rotations: np.ndarray, translations: np.ndarray) -> None:
         """Place every element at the given world poses (one refit of the broad-phase tree).

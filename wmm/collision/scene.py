@@ -238,7 +238,7 @@ class Scene:
             broad_phase: ``False`` computes every element-obstacle pair (the
                 brute-force reference the tests compare against).
             screen: ``False`` skips the screen (module docstring) for a caller that has
-                just screened this placement itself (the compiled field).
+                just screened this placement itself.
 
         Returns:
             The :class:`DistanceReport`; pairs in collision have

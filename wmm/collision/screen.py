@@ -108,24 +108,6 @@ class ObstacleBounds:
                 np.array([r for _, r in balls], dtype=float),
             )
 
-    def packed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The bounds as arrays, for a compiled screen (wmm-accel's ``FieldKernel``):
-        cylinders (k, 5) ``[cx, cy, cz, r, h/2]``, boxes (k, 15) ``[c, R row-major, half
-        sizes]``, balls (k, 4) ``[c, r]``."""
-        cyl = np.zeros((0, 5))
-        if self._cyl is not None:
-            c, radius, half = self._cyl
-            cyl = np.column_stack([c, radius, half])
-        box = np.zeros((0, 15))
-        if self._box is not None:
-            c, R, half = self._box
-            box = np.column_stack([c, R.reshape(len(c), 9), half])
-        ball = np.zeros((0, 4))
-        if self._ball is not None:
-            c, radius = self._ball
-            ball = np.column_stack([c, radius])
-        return cyl, box, ball
-
     def pair_bounds(self, points: np.ndarray) -> np.ndarray:
         """(n, k): the signed distance [m] from each point ``points`` (n, 3) to each obstacle,
         in the obstacles' order (exact for cylinders, boxes and spheres, a lower bound for

@@ -51,12 +51,11 @@ import logging
 import math
 
 import numpy as np
+from scipy.linalg import lapack
 
 from ..errors import ConfigurationError, ControlError
-from ..model import compiled
 from ..model.dls import damped_least_squares, variable_damping
 from ..model.kernel import RobotKernel, TaskTerms
-from ..model.lapack import lapack
 from ..model.measures import SvdMeasures, svd_measures
 from ..model.robot import Robot
 from ..params import ControlParams
@@ -141,8 +140,6 @@ class ComputedTorqueController:
         #: The joints held at their limits by the last compute(): (held mask, side +1 upper
         #: / -1 lower), which torque() keeps (see _bound_by_limits); None: none decided yet.
         self._held: tuple[np.ndarray, np.ndarray] | None = None
-        #: The compiled kernel of the last compiled_stage(), which compute() keeps in step.
-        self._compiled = None
 
     def _bound_by_limits(self, q, v, J, rhs, lam2, v0, v_dot, decide: bool) -> np.ndarray:
         r"""The task solved with the arm joints that would pass a limit held to it.
@@ -205,105 +202,12 @@ class ComputedTorqueController:
         v_dot[cols] = fixed
         return v_dot
 
-    def compiled_stage(self):
-        """A compiled stage evaluation of this law (``wmm_accel.StageKernel``,
-        :mod:`wmm.model.compiled`) for the adaptive integrator, or ``None`` where the Python
-        path is to be used: the module absent or turned off (``WMM_COMPILED=0``), or a
-        subclass that changes the law.
-
-        The kernel evaluates :meth:`torque` away from singularities (``J^-1`` by LU for a
-        square J; for a wide one the minimum-norm solve with the null-space motion and the
-        joints this controller holds at their limits) and, for a square J (wmm-accel 0.3.0),
-        near them too (the damped inverse of :func:`~wmm.model.dls.variable_damping`), with
-        the gains, threshold, limits and ``B`` as they are now, and hands every other state
-        back to the Python path (its ``rate`` returns False: a wide J's damped inverse, a
-        non-finite torque, no rest posture yet). :meth:`compute` copies the rest posture and
-        the held joints to it.
-        """
-        mro = type(self).__mro__
-        below = mro[: mro.index(ComputedTorqueController)]  # the subclasses, if any
-        if any(k in vars(c) for c in below for k in ("torque", "_law", "_bound_by_limits")):
-            return None
-        ok, why = compiled.status()
-        if not ok:
-            log.debug("stage evaluation: %s", why)
-            return None
-        robot = self.robot
-        k = compiled.build(robot)
-        B = np.asarray(robot.input_matrix, dtype=float)
-        eye = np.eye(robot.nv)
-        k.set_law(
-            np.asarray(self._kp, dtype=float),
-            np.asarray(self._kv, dtype=float),
-            float(self._thr),
-            bool(self.params.torque_limits),
-            np.asarray(self.torque_limit, dtype=float),
-            np.asfortranarray(eye if self._B_inv is None else self._B_inv),
-            self._B_inv is not None,
-            np.asfortranarray(B),
-            not np.array_equal(B, eye),
-        )
-        if not self.redundant and hasattr(k, "set_damping"):  # wmm-accel >= 0.3.0
-            k.set_damping(float(self._lam_max2))
-        if self.redundant:
-            p = self.params
-            k.set_null(
-                float(p.null_damping),
-                float(p.null_stiffness),
-                float(p.limit_stiffness),
-                np.asarray(self._limit_lo, dtype=float),
-                np.asarray(self._limit_hi, dtype=float),
-                bool(p.hard_limits),
-                float(p.omega_n),
-                np.where(robot.arm_continuous, -np.inf, robot.arm_lower),
-                np.where(robot.arm_continuous, np.inf, robot.arm_upper),
-            )
-        self._compiled = k
-        self._push_state()
-        return k
-
-    def output_from_compiled(self, X: np.ndarray, result: tuple, t: float | None = None):
-        """The :class:`~wmm.task.ControlOutput` of :meth:`compute` from the compiled kernel's
-        ``control()`` (``result``: ``(tau, X_dot, e, e_dot, v_dot, sigma_min,
-        manipulability, saturated[, lambda^2])`` at a state whose task position is ``X``;
-        wmm-accel 0.2.0 gives no ``lambda^2``: it serves no damped state), with compute()'s
-        logging and state: the kernel serves compute() for a redundant robot only undamped
-        and where no joint is to be held."""
-        tau, X_dot, e, e_dot, v_dot, sigma_min, manip, saturated, *rest = result
-        lam2 = float(rest[0]) if rest else 0.0
-        damped = lam2 > 0.0
-        if self.redundant and self.params.hard_limits:
-            n = self.robot.n_arm
-            self._held = (np.zeros(n, dtype=bool), np.zeros(n))
-        self._log_transitions(damped, saturated, sigma_min, tau, t)
-        self._push_state()
-        return ControlOutput(
-            tau, X, X_dot, e, e_dot, v_dot, sigma_min, manip, math.sqrt(lam2), damped, saturated
-        )
-
-    def _push_state(self) -> None:
-        """Copy the state the law reads (the rest posture, the held joints) to the compiled
-        kernel of :meth:`compiled_stage`, if any: after each :meth:`compute` and reset."""
-        k = self._compiled
-        if k is None or not self.redundant:
-            return
-        n = self.robot.n_arm
-        rest = self.rest_posture
-        held, side = self._held if self._held is not None else (np.zeros(n, bool), np.zeros(n))
-        k.set_state(
-            np.zeros(n) if rest is None else np.asarray(rest, dtype=float),
-            rest is not None,
-            [bool(h) for h in held],
-            np.asarray(side, dtype=float),
-        )
-
     def reset(self) -> None:
         """Forget the logged damping/saturation state and the held joints (the rest posture
         is kept)."""
         self._damped_prev = False
         self._saturated_prev = False
         self._held = None
-        self._push_state()
 
     def compute(
         self,
@@ -335,7 +239,6 @@ class ComputedTorqueController:
             q, v, ref, terms
         )
         self._log_transitions(damped, saturated, sigma_min, tau, t)
-        self._push_state()
         lam = math.sqrt(lam2)
         return ControlOutput(
             tau, terms.X, X_dot, e, e_dot, v_dot, sigma_min, manip, lam, damped, saturated

@@ -30,9 +30,9 @@ scenarios' stored results (tests/data/scenario_digests.json) pin the last bits.
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg import lapack
 
 from ..errors import ConfigurationError, format_choices
-from .lapack import lapack
 
 __all__ = ["DLS_METHODS", "damped_least_squares", "variable_damping"]
 

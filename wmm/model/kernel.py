@@ -25,9 +25,9 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import lapack
 
 from ..errors import ConfigurationError, SimulationError
-from .lapack import lapack
 from .robot import TASK_DIM, Robot
 
 __all__ = ["DYNAMICS_METHODS", "RobotKernel", "TaskTerms"]

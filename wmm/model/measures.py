@@ -21,9 +21,9 @@ import math
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+from scipy.linalg import lapack
 
 from ..errors import ConfigurationError
-from .lapack import lapack
 
 if TYPE_CHECKING:
     from .robot import Robot

@@ -41,15 +41,6 @@ the bodies translate with their points (the tests check it against finite
 differences of FCL distances of translated bodies); it needs no inverse of the
 Jacobian, so it stays bounded near singular postures, where the arm's
 kinematics would amplify a virtual-work mapping.
-
-**Compiled.** With wmm-accel (:mod:`wmm.model.compiled`), :meth:`PotentialField.evaluate`
-computes everything but the FCL queries in one call (``wmm_accel.FieldKernel``: the
-bodies' placement and weights, Eq. (13), the ground's Eq. (14), the collision screen's
-lower bound); where the screen shows every body beyond rho_0 the bodies' FCL placement is
-deferred (:meth:`RobotGeometry.defer_element_poses
-<wmm.collision.RobotGeometry.defer_element_poses>`) and no FCL query is made. The same
-formulas; the numbers agree with the Python path's to round-off
-(``tests/planning/test_planning.py``).
 """
 
 from __future__ import annotations
@@ -67,17 +58,13 @@ from ..collision import (
     ground_heights,
     platform_bodies,
 )
-from ..collision.screen import SCREEN_MARGIN
 from ..errors import PlanningError
-from ..model import compiled
 from ..model.robot import Robot
 from ..params import PotentialParams
 from ..task import TASK_DIM
 from .potentials import attractive, repulsive, vector_length
 
 __all__ = ["FieldEvaluation", "PotentialField"]
-
-_ZERO5, _ZERO2 = np.zeros(5), np.zeros(2)
 
 
 class FieldEvaluation(NamedTuple):
@@ -148,25 +135,6 @@ class PotentialField:
         self._one_each = bool(np.all(self._elements_per_body == 1.0))
         self._arm_bodies = ground_bodies(self.geometry)  # the bodies the ground repels
         self._placed: tuple[np.ndarray, np.ndarray] | None = None
-        self._kernel = None  # wmm_accel.FieldKernel, built at first use
-
-    def _compiled(self):
-        """``(StageKernel, FieldKernel)`` of wmm-accel for this field, or ``None``."""
-        cls = compiled.field_kernel_class()
-        if cls is None:
-            return None
-        stage = self.geometry.compiled_kernel()
-        if stage is None:
-            return None
-        if self._kernel is None:
-            self._kernel = self.geometry.field_kernel(
-                cls, self._on_platform, self._arm_bodies, self.scene.bounds.packed()
-            )
-            p = self.params
-            self._kernel_params = np.array(
-                [p.xi, p.m1, p.xi_ga, p.m2, p.D, p.eta, p.rt_exponent, p.ground_rho_0]
-            )
-        return stage, self._kernel
 
     # ----------------------------------------------------------- attraction
     def attraction(
@@ -345,16 +313,10 @@ class PotentialField:
             raise PlanningError(
                 f"goal must be {TASK_DIM} finite numbers [x_e, y_e, z_e, x_c, y_c], got {goal!r}"
             )
-        fast = self._compiled()
-        if fast is not None:
-            X, U_att, g_att, active, U_rep, g_rep, report, rho_rt, U_gnd, g_gnd, ground = (
-                self._terms_compiled(fast, q, goal, ga_offset, X_plan, rho_0)
-            )
-        else:
-            X, w = self.place_bodies(q, None if X_plan is None else np.asarray(X_plan, dtype=float))
-            U_att, g_att, active = self.attraction(X, goal, ga_offset)
-            U_rep, g_rep, report, rho_rt = self.repulsion(None, X, goal, w, rho_0)
-            U_gnd, g_gnd, ground = self.ground_repulsion(X, goal, w)
+        X, w = self.place_bodies(q, None if X_plan is None else np.asarray(X_plan, dtype=float))
+        U_att, g_att, active = self.attraction(X, goal, ga_offset)
+        U_rep, g_rep, report, rho_rt = self.repulsion(None, X, goal, w, rho_0)
+        U_gnd, g_gnd, ground = self.ground_repulsion(X, goal, w)
         U_rep += U_gnd
         g_rep = g_rep + g_gnd
         if not (math.isfinite(U_att) and math.isfinite(U_rep)):
@@ -362,36 +324,6 @@ class PotentialField:
                 f"the potential is not finite at q = {q} (U_att = {U_att}, U_rep = {U_rep})"
             )
         return FieldEvaluation(X, U_att, U_rep, g_att, g_rep, report, active, rho_rt, ground)
-
-    def _terms_compiled(self, fast, q, goal, ga_offset, X_plan, rho_0) -> tuple:
-        """:meth:`evaluate`'s terms with wmm-accel's ``FieldKernel`` (module docstring): ``(X,
-        U_att, grad_att, ga_active, U_rep, grad_rep, report, rho_rt, U_ground, grad_ground,
-        ground_clearance)``."""
-        stage, kernel = fast
-        geom, scene = self.geometry, self.scene
-        n = len(geom.elements)
-        R, t = np.empty((n, 3, 3)), np.empty((n, 3))
-        X, w, g_att, g_gnd = np.empty(TASK_DIM), np.empty(geom.n_bodies), np.empty(5), np.empty(5)
-        plan = _ZERO5 if X_plan is None else np.asarray(X_plan, dtype=float)
-        offset = _ZERO2 if ga_offset is None else np.asarray(ga_offset, dtype=float)
-        U_att, active, U_gnd, ground, lower = kernel.evaluate(
-            stage, q, plan, X_plan is not None, goal, offset, ga_offset is not None,
-            self._kernel_params, R.reshape(n, 9), t, X, w, g_att, g_gnd,
-        )  # fmt: skip
-        self._placed = (R, t)
-        rho = self.params.rho_0 if rho_0 is None else float(rho_0)
-        if not rho > 0.0:
-            raise PlanningError(f"rho_0 must be > 0 [m], got {rho_0!r}")
-        if scene.screen and scene.bounds.complete and lower >= rho + SCREEN_MARGIN:
-            geom.defer_element_poses(R, t)  # no FCL query: placed when one reads them
-            scene.screened += 1
-            report = scene.empty_report(geom, rho, 0)
-            U_rep, g_rep, rho_rt = 0.0, np.zeros(TASK_DIM), vector_length(X - goal)
-        else:
-            geom.set_element_poses(R, t)
-            report = scene.distances(geom, None, rho, screen=False)  # screened above
-            U_rep, g_rep, report, rho_rt = self._repulsion_terms(report, X, goal, w)
-        return X, U_att, g_att, active, U_rep, g_rep, report, rho_rt, U_gnd, g_gnd, ground
 
     def potential(
         self,

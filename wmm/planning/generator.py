@@ -64,7 +64,6 @@ from typing import Any
 import numpy as np
 
 from ..errors import PlanningError
-from ..model import compiled
 from ..model.measures import manipulability
 from ..params import PlannerParams
 from ..signals import EndOfRun
@@ -72,8 +71,6 @@ from ..task import TASK_DIM, ControlOutput, TaskReference
 from .field import FieldEvaluation, PotentialField
 from .limits import GuardResult, LimitGuard
 from .potentials import vector_length
-
-_ORIGIN = np.zeros(3)
 
 __all__ = [
     "GAEvent",
@@ -288,8 +285,6 @@ class PathGenerator:
             float(phi_start),
         )
         self._u = np.zeros(TASK_DIM)
-        #: wmm_accel's _integrate (the same numbers to the last bit), or None (Python).
-        self._advance_filter = compiled.advance_filter()
         self._t_prev: float | None = None
         self._t_next = 0.0
         self._period = 1.0 / self.params.rate
@@ -540,16 +535,10 @@ class PathGenerator:
         return band[1], band[2], band[3]
 
     def _arm_manipulability(self, q: np.ndarray) -> float:
-        """The arm's manipulability at ``q`` (the trigger's measure): wmm-accel's kinematics
-        where it serves (the product of the arm Jacobian's singular values, the same to
-        round-off), else :func:`~wmm.model.measures.manipulability` of
+        """The arm's manipulability at ``q`` (the trigger's measure):
+        :func:`~wmm.model.measures.manipulability` of
         :meth:`Robot.arm_position_jacobian <wmm.Robot.arm_position_jacobian>`."""
-        kernel = compiled.arm_kernel(self.robot)
-        if kernel is None:
-            return manipulability(self.robot.arm_position_jacobian(q))
-        err, w = np.empty(1), np.empty(1)
-        kernel.kinematics(np.asarray(q, dtype=float).reshape(1, -1), _ORIGIN, err, w)
-        return float(w[0])
+        return manipulability(self.robot.arm_position_jacobian(q))
 
     def temporary_offset(self, X: np.ndarray) -> np.ndarray | None:
         """(2,) delta of ``q_GA = z_e,xy + delta`` at the task position ``X`` (or None).
@@ -741,19 +730,12 @@ class PathGenerator:
         Semi-implicit Euler sub-steps with ``w h <= 0.05`` whatever the caller's period, on
         Python floats (five components): the same operations, in the same order, as on
         arrays, so the same numbers to the last bit, at a third of the cost of numpy's
-        calls on 5-vectors; with wmm-accel the same loop compiled (the same bits again:
-        tests/model/test_compiled.py)."""
+        calls on 5-vectors."""
         w = self.params.smoothing
         d = self.robot.offset
         s = self._state
         u = self._u.tolist()
         z, x, xd, phi = s.Z_p.tolist(), s.X_d.tolist(), s.Xd_dot.tolist(), s.phi_d
-        if self._advance_filter is not None:  # the loop below, compiled
-            moved, z, x, xd, phi, xdd = self._advance_filter(z, x, xd, phi, u, dts, w, d)
-            if moved:
-                s.Z_p, s.X_d, s.Xd_dot, s.phi_d = np.array(z), np.array(x), np.array(xd), phi
-                s.Xd_ddot = np.array(xdd)
-            return
         ww, w2 = w * w, 2.0 * w
         moved = False
         for dt in dts:

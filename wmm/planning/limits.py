@@ -1,4 +1,4 @@
-r"""Joint limits on the planned motion of a robot without redundancy (issue 12, item 5).
+r"""Joint limits on the planned motion of a robot without redundancy.
 
 A robot with as many inputs as task coordinates (the paper's: 5 for
 ``X = [z_e, z_c]``) has no null space: its arm posture follows from the task
@@ -50,14 +50,11 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import ConfigurationError
-from ..model import compiled
 from ..model.measures import svd_measures
 from ..model.robot import Robot
 from ..task import TASK_DIM
 
 __all__ = ["GuardResult", "LimitGuard"]
-
-_ORIGIN = np.zeros(3)  # wmm-accel's kinematics() also measures |p_e - target|: unused here
 
 
 class GuardResult(NamedTuple):
@@ -130,25 +127,16 @@ class LimitGuard:
     def _terms(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(X(q), J^{-1}(q))``: the task position and the (5, 5) inverse task Jacobian,
         damped where J nears a singularity; from one kinematics pass
-        (:meth:`Robot.task_position_and_jacobian <wmm.Robot.task_position_and_jacobian>`, or
-        wmm-accel's ``task_inverse``: :meth:`_kernel`) and kept for the call at hand, which
-        asks for some configurations more than once (issue 13: the same numbers; with the
-        unchecked Jacobians of manipulability_gradient, 276 -> 200 us a call over the 6,831
-        calls of a generated scene's run)."""
+        (:meth:`Robot.task_position_and_jacobian <wmm.Robot.task_position_and_jacobian>`)
+        and kept for the call at hand, which asks for some configurations more than once."""
         key = (q.tobytes(), self.sigma_threshold)
         known = self._known.get(key)
         if known is None:
-            kernel = self._kernel()
-            if kernel is not None:
-                X, inverse = np.empty(TASK_DIM), np.empty((TASK_DIM, TASK_DIM))
-                kernel.task_inverse(self.robot.check_q(q), self.sigma_threshold, X, inverse)
-                known = X, inverse
-            else:
-                X, J = self.robot.task_position_and_jacobian(q)
-                U, s, Vt = np.linalg.svd(J)
-                thr = self.sigma_threshold
-                lam2 = thr * thr * max(0.0, 1.0 - (s[-1] / thr) ** 2) if s[-1] < thr else 0.0
-                known = X, (Vt.T * (s / (s * s + lam2))) @ U.T
+            X, J = self.robot.task_position_and_jacobian(q)
+            U, s, Vt = np.linalg.svd(J)
+            thr = self.sigma_threshold
+            lam2 = thr * thr * max(0.0, 1.0 - (s[-1] / thr) ** 2) if s[-1] < thr else 0.0
+            known = X, (Vt.T * (s / (s * s + lam2))) @ U.T
             self._remember(key, known)
         return known
 
@@ -158,17 +146,6 @@ class LimitGuard:
         if len(self._known) >= 16:
             self._known.clear()
         self._known[key] = terms
-
-    def _kernel(self):
-        """wmm-accel's kernel of the robot's kinematics (:func:`wmm.model.compiled.arm_kernel`)
-        where it serves this process and has the guard's ``task_inverse`` (wmm-accel >=
-        0.4.0), and the inverse is damped (``sigma_threshold > 0``), else None: the Python
-        path. The same numbers to round-off (Eigen's SVDs, not
-        LAPACK's; tests/planning/test_joint_guard.py)."""
-        if not self.sigma_threshold > 0.0:  # no damping: at an exact singularity Eigen's SVD
-            return None  # gives 0 and J^-1 infinite entries, LAPACK's round-off finite ones
-        kernel = compiled.arm_kernel(self.robot)
-        return kernel if kernel is not None and hasattr(kernel, "task_inverse") else None
 
     def _inverse(self, q: np.ndarray) -> np.ndarray:
         """(5, 5) ``J^{-1}``, damped where J nears a singularity."""
@@ -184,8 +161,7 @@ class LimitGuard:
         ``q += H(q) J^{-1} (Z_p - X(q))``, each kept only if it brings ``X(q)`` nearer
         (a long move across a singularity can overshoot). Near the stretched arm's
         singularity the manipulability is steep and curved, and the first-order joints
-        overestimate it. With wmm-accel's ``guard_predict`` (:meth:`_kernel`) the steps are
-        one compiled call, the same to round-off."""
+        overestimate it."""
         robot = self.robot
         q = robot.check_q(q)
         Z_p, first = np.asarray(Z_p, dtype=float), np.asarray(first, dtype=float)
@@ -197,16 +173,6 @@ class LimitGuard:
         if not (np.isfinite(Z_p).all() and np.isfinite(first).all()):
             raise ConfigurationError(f"configuration_at: non-finite Z_p {Z_p} or first {first}")
         X, inverse = self._terms(q)
-        kernel = self._kernel()
-        if kernel is not None and hasattr(kernel, "guard_predict"):  # the steps in one call
-            q_hat, X_hat = np.empty(len(q)), np.empty(TASK_DIM)
-            inv_hat = np.empty((TASK_DIM, TASK_DIM))
-            thr = self.sigma_threshold
-            kernel.guard_predict(
-                q, X, inverse, Z_p, first, thr, self.NEWTON_STEPS, q_hat, X_hat, inv_hat
-            )
-            self._remember((q_hat.tobytes(), thr), (X_hat, inv_hat))  # the caller's next ask
-            return q_hat
         q_hat = q + robot.velocity_map_unchecked(q) @ (inverse @ (Z_p - X))
         q_hat[3:] = first
         residual = Z_p - self._terms(q_hat)[0]
@@ -220,23 +186,10 @@ class LimitGuard:
 
     def manipulability_gradient(self, q: np.ndarray) -> tuple[float, np.ndarray]:
         """``(w, dw/dtheta)`` of the arm at ``q``: the manipulability and its gradient over
-        the arm joints (central differences, step :attr:`GRADIENT_STEP`); the
-        ``2 n_arm + 1`` configurations in one call of wmm-accel's ``kinematics`` where it
-        serves (:meth:`_kernel`)."""
+        the arm joints (central differences, step :attr:`GRADIENT_STEP`)."""
         robot, h = self.robot, self.GRADIENT_STEP
         q = robot.check_q(q)
         n = len(q) - 3
-        kernel = self._kernel()
-        if kernel is not None:
-            Q = np.repeat(q[None, :], 2 * n + 1, axis=0)
-            arm = np.arange(n)
-            Q[1 + 2 * arm, 3 + arm] += h
-            Q[2 + 2 * arm, 3 + arm] -= h
-            err, w = np.empty(len(Q)), np.empty(len(Q))
-            kernel.kinematics(Q, _ORIGIN, err, w)
-            if np.isfinite(w).all():
-                return float(w[0]), (w[1::2] - w[2::2]) / (2.0 * h)
-            # not finite: the Python path below says which Jacobian failed
         jacobian = robot.arm_position_jacobian_unchecked  # the rows below are q's: finite
 
         def w_at(q_: np.ndarray) -> float:

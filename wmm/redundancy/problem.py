@@ -66,7 +66,6 @@ import numpy as np
 from pymoo.core.problem import Problem
 from pymoo.core.repair import Repair
 
-from ..model import compiled
 from ..model.dls import damped_least_squares
 from ..model.kernel import RobotKernel
 from ..model.measures import svd_measures
@@ -82,13 +81,6 @@ ClearanceFn = Callable[[np.ndarray], np.ndarray]
 def wrap_angle(a: np.ndarray) -> np.ndarray:
     """Angles wrapped to (-pi, pi]."""
     return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
-
-
-def _compiled_kernel(robot: Robot):
-    """wmm_accel's kernel for :meth:`PlacementProblem.kinematics` and
-    :class:`PlacementRepair` (the same numbers to round-off), or ``None`` for the Python
-    path (not installed, or ``WMM_COMPILED=0``): :func:`wmm.model.compiled.arm_kernel`."""
-    return compiled.arm_kernel(robot)
 
 
 class PlacementProblem(Problem):
@@ -132,8 +124,6 @@ class PlacementProblem(Problem):
         self.travel = travel
         #: ``kin(x) -> (p_e (3,), J_arm (3, n_arm))`` of one configuration (fast, unchecked).
         self.kin = RobotKernel(robot).ee_point
-        #: The compiled kinematics and repair of all candidates at once, or None (Python).
-        self.compiled = _compiled_kernel(robot)
         r = params.placement_radius
         m = params.joint_margin
         arm_lo, arm_hi = robot.arm_lower + m, robot.arm_upper - m
@@ -172,11 +162,6 @@ class PlacementProblem(Problem):
         X = np.atleast_2d(X)
         err = np.empty(len(X))
         manip = np.empty(len(X))
-        if self.compiled is not None:
-            self.compiled.kinematics(np.ascontiguousarray(X, dtype=float), self.target, err, manip)
-            if np.all(np.isfinite(manip)):
-                return err, manip
-            # a non-finite candidate: the Python loop below names the failure
         for i, x in enumerate(X):
             p, J = self.kin(x)
             err[i] = np.linalg.norm(p - self.target)
@@ -229,18 +214,6 @@ class PlacementRepair(Repair):
         w_inv = np.ones(problem.n_var)
         w_inv[:3] = 1.0 / p.repair_platform_weight
         lam2 = self.damping**2
-        if problem.compiled is not None:  # the same steps, all candidates in one call
-            problem.compiled.repair(
-                X,
-                problem.target,
-                tol,
-                w_inv,
-                lam2,
-                int(p.repair_iterations),
-                problem.xl,
-                problem.xu,
-            )
-            return X
         for i in range(len(X)):
             x = X[i]
             for _ in range(p.repair_iterations):

@@ -190,5 +190,4 @@ def summarise_run(
         real_time_factor=traj.real_time_factor,
         steps=traj.steps,
         samples=len(traj.t),
-        kernel=str(traj.extras.get("kernel", "python")),
     )

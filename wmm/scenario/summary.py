@@ -124,10 +124,6 @@ class RunSummary:
     #: ``min_clearance_m`` (the platform's, along it), ``events`` (its re-plans: ``t_s``,
     #: ``why``, ``length_m``); absent from summary.json for ``guide: none``.
     route: dict[str, Any] | None = None
-    #: The stage evaluation of the adaptive integrator: ``"compiled"`` (wmm-accel,
-    #: :mod:`wmm.model.compiled`) or ``"python"`` (also every ``reference`` run); the results
-    #: agree to round-off. Summaries written before it read as ``"python"``.
-    kernel: str = "python"
 
     @classmethod
     def keys(cls) -> tuple[str, ...]:
@@ -153,6 +149,7 @@ class RunSummary:
     def from_json(cls, data: dict[str, Any]) -> RunSummary:
         """The summary back from summary.json's content (null floats become ``inf``
         where the field is a distance that was infinite: no obstacles, no arm bodies).
+        Keys this version does not write (an older summary's ``kernel``) are ignored.
 
         Raises:
             KeyError, TypeError, ValueError: ``data`` is not a summary of this version.
@@ -160,7 +157,6 @@ class RunSummary:
         d = dict(data)
         d.setdefault("plant", None)
         d.setdefault("route", None)
-        d.setdefault("kernel", "python")
         missing = [k for k in cls.keys() if k not in d]
         if missing:
             raise KeyError(f"summary.json lacks {', '.join(missing)}")
@@ -216,8 +212,7 @@ class RunSummary:
             )
         lines.append(
             f"  {self.ga_calls} GA calls, {self.sim_time_s:.2f} s simulated in "
-            f"{self.wall_time_s:.1f} s ({self.samples} samples"
-            f"{', compiled stages' if self.kernel == 'compiled' else ''}){where}"
+            f"{self.wall_time_s:.1f} s ({self.samples} samples){where}"
         )
         return "\n".join(lines)
 

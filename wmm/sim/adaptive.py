@@ -53,7 +53,6 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..model.kernel import TaskTerms
 from ..signals import StopSimulation
 from ..task import TASK_DIM, ControlOutput, TaskReference
 from . import dormand_prince as dp
@@ -74,10 +73,6 @@ MAX_HOLD = 64
 
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 5.0
 _EXPONENT = -1.0 / (dp.ERROR_ORDER + 1)
-#: Whether the compiled kernel evaluates a whole step's stages in one call (``False``: one
-#: call a stage, the loop as before; for comparisons, docs/performance.md).
-COMPILED_STEP = True
-
 #: The stage coefficients as a (7, 7) matrix: stage i is at y + h A[i, :i] K[:i].
 _A = np.zeros((7, 7))
 for _i, _row in enumerate(dp.A):
@@ -97,10 +92,6 @@ class AdaptiveStats:
         self.evaluations = 0
         self.held_steps = 0  # accepted steps with the torque held (HOLD_AFTER)
         self.t = 0.0  # [s] the time reached (for messages)
-        #: "compiled" (wmm_accel's stage evaluation, :mod:`wmm.model.compiled`) or "python"
-        self.kernel = "python"
-        #: stages the compiled kernel handed back to the Python path (another branch of the law)
-        self.python_stages = 0
 
     def as_dict(self) -> dict:
         return {
@@ -109,8 +100,6 @@ class AdaptiveStats:
             "rejected_steps": self.rejected,
             "evaluations": self.evaluations,
             "held_steps": self.held_steps,
-            "kernel": self.kernel,
-            "python_stages": self.python_stages,
         }
 
 
@@ -167,41 +156,10 @@ def run_adaptive(
     def tick_time(j: int) -> float:
         return (j * spc) * dt  # the reference integrator's t = k dt at k = j spc
 
-    # The compiled stage evaluation where it serves (wmm.model.compiled): the same rate,
-    # to round-off; it hands a stage back (False) where the law takes another branch.
-    make_fast = getattr(ctrl, "compiled_stage", None)
-    fast = make_fast() if make_fast is not None else None
-    if fast is not None:
-        stats.kernel = "compiled"
-    n_y = len(y)
-    tau_c = np.empty(sim.robot.nv)
-    # One call for a whole step's stages (StageKernel.dp_step, wmm-accel 0.2.0); a stage it
-    # hands back and the ones after it are evaluated one by one below.
-    step = getattr(fast, "dp_step", None) if COMPILED_STEP else None
-    no_tau = np.zeros(sim.robot.nv)
-
-    def compiled_rate(y_s: np.ndarray, ref: TaskReference, s: float, tau_hold):
-        """The compiled stage's rate (its torque in ``tau_c``), or ``None`` where the Python
-        path is to evaluate the stage."""
-        if fast is None:
-            return None
-        yd = np.empty(n_y)
-        if (
-            fast.rate(y_s, ref.X_d, ref.Xd_dot, ref.Xd_ddot, s, yd, tau_c)
-            if tau_hold is None
-            else fast.rate_held(y_s, tau_hold, yd)
-        ):
-            return yd
-        stats.python_stages += 1
-        return None
-
     def evaluate(y_s: np.ndarray, ref: TaskReference, s: float, tau_hold=None) -> np.ndarray:
         """The closed loop's rate at a stage, the reference ``ref`` held ``s`` [s] ahead
         (``tau_hold``: the torque held instead of the law's)."""
         stats.evaluations += 1
-        yd = compiled_rate(y_s, ref, s, tau_hold)
-        if yd is not None:
-            return yd
         q, w, v = y_s[:iw], y_s[iw:iv], y_s[iv:]
         terms = kernel.task_terms(q, v, w, twist=False)
         tau = ctrl.torque(q, v, _held(ref, s), terms) if tau_hold is None else tau_hold
@@ -211,10 +169,6 @@ def run_adaptive(
         """:func:`evaluate` at a step's end, with the terms (platform twist included) and the
         torque there: ``(rate, terms, tau)``."""
         stats.evaluations += 1
-        yd = compiled_rate(y_s, ref, s, tau_hold)
-        if yd is not None:
-            tau = tau_c.copy() if tau_hold is None else tau_hold
-            return yd, TaskTerms(*fast.last_terms()), tau
         q, w, v = y_s[:iw], y_s[iw:iv], y_s[iv:]
         terms = kernel.task_terms(q, v, w)
         tau = ctrl.torque(q, v, _held(ref, s), terms) if tau_hold is None else tau_hold
@@ -224,19 +178,9 @@ def run_adaptive(
             tau,
         )
 
-    def control(t, y_s, ref_s, terms=None, keep_terms=True):
+    def control(t, y_s, ref_s, terms=None):
         """``(terms, output, rate)`` at a sample or step end, with the controller's logging
-        (``keep_terms=False``: the caller has the terms at ``y_s`` and does not read the
-        returned ones, which the compiled path then does not copy out)."""
-        # compute() compiled where it holds no joint (and, for a wide J, is undamped)
-        if fast is not None:
-            yd = np.empty(n_y)
-            r = fast.control(y_s, ref_s.X_d, ref_s.Xd_dot, ref_s.Xd_ddot, yd)
-            if r is not None:
-                stats.evaluations += terms is None  # counted as the Python path counts
-                if keep_terms or terms is None:
-                    terms = TaskTerms(*fast.last_terms())
-                return terms, ctrl.output_from_compiled(terms.X, r, t), yd
+        (``terms``: the model's terms at ``y_s`` if the caller has them)."""
         q, w, v = y_s[:iw], y_s[iw:iv], y_s[iv:]
         if terms is None:
             stats.evaluations += 1
@@ -311,20 +255,7 @@ def run_adaptive(
         if t_end - t <= h:
             h, t_new = t_end - t, t_end
         K[0] = k1
-        first = 1
-        if step is not None:  # the step's stages in one compiled call, where they serve
-            y_step = np.empty(n_y)
-            first = step(
-                y, h, K, _A, dp.C, t, t_sample, sample.X_d, sample.Xd_dot, sample.Xd_ddot,
-                tau_hold is not None, no_tau if tau_hold is None else tau_hold, y_step, tau_c,
-            )  # fmt: skip
-            stats.evaluations += first - 1
-            if first == 7:
-                y_new = y_step
-                q_n, w_n, v_n = y_new[:iw], y_new[iw:iv], y_new[iv:]
-                terms_new = TaskTerms(*fast.last_terms())
-                tau_new = tau_c.copy() if tau_hold is None else tau_hold
-        for i in range(first, 7):
+        for i in range(1, 7):
             y_i = y + h * (_A[i, :i] @ K[:i])
             if i == 6:
                 y_new = y_i
@@ -426,6 +357,6 @@ def run_adaptive(
             out, k1 = end
         else:
             ref_t = _held(sample, t - t_sample)
-            _, out, k1 = control(t, y, ref_t, terms_new, keep_terms=False)
+            _, out, k1 = control(t, y, ref_t, terms_new)
             check(t, y, out, ref_t, terms_new)
         h *= min(_MAX_FACTOR, _SAFETY * err**_EXPONENT) if err > 0.0 else _MAX_FACTOR
