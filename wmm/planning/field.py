@@ -266,8 +266,11 @@ class PotentialField:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Place the bodies at ``q``, then translate each with its point to ``X_plan``.
 
-        One forward-kinematics pass and one refit of the broad-phase tree.
-        Returns ``(X at which the bodies now are, attachment weights)``: the
+        One forward-kinematics pass; the FCL objects are placed when a query needs them
+        (:meth:`RobotGeometry.defer_element_poses
+        <wmm.collision.RobotGeometry.defer_element_poses>`: where the collision screen
+        shows every body beyond rho_0, none is, and python-fcl's setters are most of a
+        placement's cost). Returns ``(X at which the bodies now are, attachment weights)``: the
         weights are computed at ``q`` (unshifted) and are what
         :meth:`repulsion` must use for its gradient to be exact.
         """
@@ -281,7 +284,7 @@ class PotentialField:
             d_c = np.array([X[3] - X_q[3], X[4] - X_q[4], 0.0])
             we = w[geom.body_of_element][:, None]
             p = p + we * d_e + (1.0 - we) * d_c
-        geom.set_element_poses(R, p)
+        geom.defer_element_poses(R, p)
         self._placed = (R, p)
         return X, w
 
