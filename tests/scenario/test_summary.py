@@ -64,6 +64,16 @@ def test_summary_json_is_the_summary_and_reads_back(short_run):
     assert again == data
 
 
+def test_a_summary_of_an_older_version_with_its_kernel_key_reads_back(short_run):
+    """summary.json of versions with a compiled stage evaluation held ``kernel``: such a
+    file still reads, to the same summary, and a summary written now has no such key."""
+    _, out, _ = short_run
+    data = json.loads((out / "summary.json").read_text())
+    assert "kernel" not in data
+    old = RunSummary.from_json({**data, "kernel": "compiled"})
+    assert old == RunSummary.from_json(data)
+
+
 def test_verdict_names_the_result_and_the_folder(short_run):
     _, out, _ = short_run
     s = RunSummary.from_json(json.loads((out / "summary.json").read_text()))
