@@ -12,10 +12,10 @@ Then the same scenario in this process (imports done), once per integrator, spli
 into its phases: the simulation loop (planner and GA calls during the motion
 included), the GA calls, the post-run checks and the files (summary, CSV, plots).
 
-The section runs **on one core**, as the issue's target is stated: this process (each of
-its threads), and so the ``wmm run`` it starts, is bound to the lowest core it may use for
-the section (Linux's CPU affinity; elsewhere it runs unbound and the row says so). The
-same results either way on the development machine (docs/performance.md, run 15).
+The section runs **on one core**, so that its ratios do not depend on what else the
+machine runs: this process (each of its threads), and so the ``wmm run`` it starts, is bound
+to the lowest core it may use for the section (Linux's CPU affinity; elsewhere it runs
+unbound and the row says so).
 
 The scenario file is the source checkout's (``scenarios/`` next to the package);
 an installed wheel has none and the section says so.

@@ -26,8 +26,9 @@ from .timing import BenchResult, time_call
 
 __all__ = ["bench_redundancy"]
 
-#: The issue's aim for a warm call, in bare 1 kHz steps: 20 ms on a machine whose bare step
-#: took 15.6 us (issue 13), for comparisons between machines.
+#: The aim for a warm call, in bare 1 kHz steps: 20 ms on a machine whose bare step takes
+#: 15.6 us (a GA call should cost no more than a few hundredths of a second of simulation),
+#: counted in steps so that machines compare.
 AIM_STEPS = 20e-3 / 15.6e-6
 
 TABLE_III = [
@@ -101,7 +102,7 @@ def bench_redundancy(robot: Robot, quick: bool = False) -> list[BenchResult]:
             "GA call, warm-started",
             warm_t,
             f"= {warm_ms * 1e-3 / step:,.0f} bare 1 kHz steps of {step * 1e6:.1f} us; aim on "
-            f"the paper's robot: <= 20 ms = {AIM_STEPS:,.0f} steps of 15.6 us (issue 13)",
+            f"the paper's robot: <= 20 ms = {AIM_STEPS:,.0f} steps of 15.6 us",
         ),
         ms(
             "GA call, warm, collision screen off",

@@ -31,7 +31,7 @@ Narrow phase, per pair (what python-fcl 0.7 does is checked in
    round-off); other pairs use libccd's GJK (tolerance 1e-6; errors median
    3e-7 m, worst seen 2e-4 m). For overlapping shapes this returns ``-1``
    (not a depth) and zero nearest points. (Asking for signed distance here
-   would route the sphere pairs through GJK too, FCL issue #294, and cost
+   would route the sphere pairs through GJK too, flexible-collision-library/fcl#294, and cost
    them their exactness.)
 2. Only for overlaps: ``fcl.collide`` for the contact depth (MPR, bounded
    cost) and, when that is at most ``exact_depth_limit``, ``fcl.distance``
@@ -535,8 +535,8 @@ class Scene:
         self, geometry: RobotGeometry, Q: np.ndarray, out: np.ndarray
     ) -> np.ndarray:
         r"""The unbounded :meth:`clearances` of the consecutive rows of a path ``Q``, the
-        narrow phase per pair where the motion leaves a pair in doubt (issue 13: a run's
-        samples, 37 -> 13 us a row).
+        narrow phase per pair where the motion leaves a pair in doubt (a run's samples move
+        little from one to the next: 37 -> 13 us a row).
 
         An element moved from pose :math:`(R, t)` to :math:`(R', t')` has moved each of its
         points by at most :math:`\delta = |t' - t| + \lVert R' - R \rVert_F\, r`, ``r`` its

@@ -1,4 +1,4 @@
-"""A global route for the platform point P_c, planned before the run (issue 12).
+"""A global route for the platform point P_c, planned before the run.
 
 The potential field of Eqs. (12)-(14) is local: in a concave pocket its
 forces cancel short of the goal. :class:`RoutePlanner` plans, on the obstacles
