@@ -22,6 +22,7 @@ __all__ = [
     "ERD_SCHEME",
     "example_robot_data_share",
     "package_dirs_for",
+    "paper_scenario_text",
     "paper_urdf",
     "resolve_robot_path",
 ]
@@ -70,6 +71,16 @@ def paper_urdf() -> Path:
     if not path.is_file():
         raise ModelError(f"the paper's URDF is missing: {path}")
     return path
+
+
+def paper_scenario_text() -> str:
+    """The text of ``scenarios/imece2014.yaml``, the paper's scenario, shipped with wmm (the
+    repository's ``scenarios/`` folder is installed as the package ``wmm._scenarios``)."""
+    try:
+        return (resources.files("wmm._scenarios") / "imece2014.yaml").read_text(encoding="utf-8")
+    except ModuleNotFoundError:  # running from a source tree that is not installed
+        path = Path(__file__).resolve().parent.parent / "scenarios" / "imece2014.yaml"
+        return path.read_text(encoding="utf-8")
 
 
 def resolve_robot_path(spec: str | Path, base_dir: str | Path | None = None) -> Path:

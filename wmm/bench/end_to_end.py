@@ -37,10 +37,27 @@ from ..model import Robot
 from .control import bare_step, tracking_start
 from .timing import BenchResult, time_call
 
-__all__ = ["PAPER_SCENARIO", "bench_end_to_end", "on_one_core", "stale_bytecode"]
+__all__ = ["PAPER_SCENARIO", "bench_end_to_end", "on_one_core", "paper_scenario", "stale_bytecode"]
 
 #: The paper's scenario in a source checkout.
-PAPER_SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "imece2014.yaml"
+#: The name of the paper's scenario file the section writes and runs (:func:`paper_scenario`).
+PAPER_SCENARIO = "imece2014.yaml"
+
+
+def paper_scenario(folder: Path) -> Path:
+    """Write the paper's scenario, as wmm ships it, into ``folder`` with its robot's URDF as
+    an absolute path; return the file. The shipped file names the URDF relative to the
+    repository's ``scenarios/``, which an installed wheel does not have: so the section
+    runs the same scenario from a wheel as from a source checkout."""
+    import yaml
+
+    from ..resources import paper_scenario_text, paper_urdf
+
+    data = yaml.safe_load(paper_scenario_text())
+    data["robot"]["urdf"] = str(paper_urdf())
+    path = Path(folder) / PAPER_SCENARIO
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return path
 
 
 def _threads() -> list[int]:
@@ -110,12 +127,12 @@ def stale_bytecode(root: Path | None = None) -> list[str]:
     return stale
 
 
-def _time_cli(out: str, env: dict[str, str] | None = None):
+def _time_cli(scenario: Path, out: str, env: dict[str, str] | None = None):
     """``wmm run`` of the paper's scenario in a fresh process: (wall [s], CPU [s] of the
     process and its children, the finished process, the time [s] at which the verdict's
     first line reached stdout, or None: ``wmm run`` prints it before it writes the files and
     draws the figures)."""
-    cmd = [sys.executable, "-m", "wmm", "run", str(PAPER_SCENARIO), "--quiet", "--out", out]
+    cmd = [sys.executable, "-m", "wmm", "run", str(scenario), "--quiet", "--out", out]
     with tempfile.TemporaryFile("w+") as err:  # a file: a full stderr pipe would block it
         t0 = time.perf_counter()
         c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -162,17 +179,6 @@ def bench_end_to_end(robot: Robot, quick: bool = False) -> list[BenchResult]:
     robot only: for another robot, no rows)."""
     if robot.name != "wmm":  # the paper's robot (urdf/wmm.urdf)
         return []
-    if not PAPER_SCENARIO.is_file():
-        return [
-            BenchResult(
-                "end-to-end",
-                robot.name,
-                "wmm run, paper's scenario",
-                float("nan"),
-                "s",
-                note=f"not run: {PAPER_SCENARIO} not found (a source checkout has it)",
-            )
-        ]
     with on_one_core() as core:
         rows = _bench(robot, quick, core)
     return rows
@@ -193,8 +199,9 @@ def _bench(robot: Robot, quick: bool, core: int | None) -> list[BenchResult]:
     rows: list[BenchResult] = []
     with tempfile.TemporaryDirectory(prefix="wmm-bench-") as tmp:
         # ---- wmm run, as a user runs it
-        wall, cli_cpu, proc, verdict = _time_cli(f"{tmp}/cli")
-        sc = load_scenario(PAPER_SCENARIO)
+        scenario = paper_scenario(Path(tmp))
+        wall, cli_cpu, proc, verdict = _time_cli(scenario, f"{tmp}/cli")
+        sc = load_scenario(scenario)
         if proc.returncode != 0:
             return [
                 BenchResult(
