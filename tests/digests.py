@@ -15,16 +15,20 @@ import platform
 import sys
 from pathlib import Path
 
-__all__ = ["MACHINE_KEYS", "canonical_summary", "fingerprint", "folder_digests"]
+__all__ = ["MACHINE_KEYS", "NEWER_KEYS", "canonical_summary", "fingerprint", "folder_digests"]
 
 #: summary.json keys (at any depth) that depend on the machine, the install or the release,
 #: not the run (``kernel``: which stage evaluation ran, in summaries of older versions).
 MACHINE_KEYS = frozenset({"wall_time_s", "real_time_factor", "wmm_version", "kernel"})
+#: summary.json keys added after the stored digests were made: the digests keep saying that
+#: the run is the same (every older key and trajectory.csv), and these keys' values are
+#: checked by their own tests (tests/scenario/test_joint_use.py).
+NEWER_KEYS = frozenset({"joint_use"})
 
 
 def _strip(value):
     if isinstance(value, dict):
-        return {k: _strip(v) for k, v in value.items() if k not in MACHINE_KEYS}
+        return {k: _strip(v) for k, v in value.items() if k not in MACHINE_KEYS | NEWER_KEYS}
     if isinstance(value, list):
         return [_strip(v) for v in value]
     return value

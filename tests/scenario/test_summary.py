@@ -3,6 +3,8 @@ whole; a run assembled once (one URDF load shared by the checks, the viewer and 
 
 from __future__ import annotations
 
+import dataclasses
+
 import json
 import math
 import re
@@ -11,6 +13,7 @@ import pytest
 from helpers import REPO
 
 from wmm.cli import main
+from wmm.scenario.joint_use import JointUse
 from wmm.scenario import RunSummary, build, load_scenario, run_scenario
 
 FREE = """robot:
@@ -43,6 +46,7 @@ def test_docs_list_exactly_the_summary_keys():
     documented = set(re.findall(r"`([a-z_0-9]+)`", item)) - {"summary.json"}
     # Sub-keys of joint_limit_violations are documented beside it.
     sub = {"unit", "max_excess", "time_outside_s", "max_excess_after_transient"}
+    sub |= {f.name for f in dataclasses.fields(JointUse)}  # joint_use's, beside it
     assert documented - sub - {"mujoco"} == set(RunSummary.keys()) - {"plant", "route"}
     assert "max_lateral_slip_m_s" in plant_part  # the plant's keys are listed after it
     assert "`route`: the global route" in plant_part

@@ -18,6 +18,7 @@ import numpy as np
 
 from .. import __version__
 from ..sim import Trajectory
+from .joint_use import joint_use
 from .summary import GAEventSummary, JointLimitExcess, RunSummary, TargetPlacement
 
 __all__ = ["TRANSIENT_TRACKING_ERROR", "joint_limit_excess", "summarise_run"]
@@ -190,4 +191,5 @@ def summarise_run(
         real_time_factor=traj.real_time_factor,
         steps=traj.steps,
         samples=len(traj.t),
+        joint_use=joint_use(robot, traj.v, traj.tau),
     )

@@ -15,6 +15,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from .joint_use import JointUse
+
 __all__ = ["GAEventSummary", "JointLimitExcess", "RunSummary", "TargetPlacement"]
 
 
@@ -124,6 +126,11 @@ class RunSummary:
     #: ``min_clearance_m`` (the platform's, along it), ``events`` (its re-plans: ``t_s``,
     #: ``why``, ``length_m``); absent from summary.json for ``guide: none``.
     route: dict[str, Any] | None = None
+    #: Per actuated joint (the two wheels, then the arm's), how hard the run drove it: its
+    #: peak recorded rate and commanded effort against the URDF's limits
+    #: (:class:`~wmm.scenario.joint_use.JointUse`). Reported; the verdict does not yet
+    #: require them within their limits. Summaries of older versions read as ``{}``.
+    joint_use: dict[str, JointUse] = dataclasses.field(default_factory=dict)
 
     @classmethod
     def keys(cls) -> tuple[str, ...]:
@@ -157,6 +164,7 @@ class RunSummary:
         d = dict(data)
         d.setdefault("plant", None)
         d.setdefault("route", None)
+        d["joint_use"] = {name: JointUse(**v) for name, v in d.get("joint_use", {}).items()}
         missing = [k for k in cls.keys() if k not in d]
         if missing:
             raise KeyError(f"summary.json lacks {', '.join(missing)}")
