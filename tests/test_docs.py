@@ -193,7 +193,9 @@ def test_every_page_is_in_the_site():
     to pages it does not build)."""
     nav = (REPO / "mkdocs.yml").read_text(encoding="utf-8")
     for page in PAGES:
-        if page.startswith("docs/"):
+        # docs/data/ holds the measurements and how they were made, not pages of the site
+        # (mkdocs.yml's exclude_docs)
+        if page.startswith("docs/") and not page.startswith("docs/data/"):
             assert page.removeprefix("docs/") in nav, f"{page} is not in mkdocs.yml's nav"
 
 
