@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import field
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import fcl
 import numpy as np
@@ -53,7 +53,10 @@ DEFAULT_CYLINDER_HEIGHT = 2.0
 
 #: Field types (wmm.validation): coordinates within MAX_COORDINATE, sizes within
 #: [MIN_SIZE, MAX_SIZE], angles within MAX_ANGLE.
-_Point = vector(Coordinate, 3, what="numbers")
+if TYPE_CHECKING:  # what the validator makes of the field, for the checker
+    _Point = tuple[float, float, float]
+else:
+    _Point = vector(Coordinate, 3, what="numbers")
 
 
 def _rot_z(yaw: float) -> np.ndarray:

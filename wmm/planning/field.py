@@ -246,7 +246,10 @@ class PotentialField:
         p = self.params
         if p.ground_rho_0 <= 0.0 or not self._arm_bodies.any():
             return 0.0, np.zeros(TASK_DIM), float("inf")
-        R, t = self._placed
+        placed = self._placed
+        if placed is None:  # evaluate() places the robot before it asks for this term
+            raise RuntimeError("the ground term before the robot was placed")
+        R, t = placed
         ground = ground_heights(self.geometry, R, t)
         diff = X - goal
         rho_rt = vector_length(diff)

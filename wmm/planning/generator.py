@@ -59,7 +59,7 @@ import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -71,6 +71,9 @@ from ..task import TASK_DIM, ControlOutput, TaskReference
 from .field import FieldEvaluation, PotentialField
 from .limits import GuardResult, LimitGuard
 from .potentials import vector_length
+
+if TYPE_CHECKING:  # the route package is imported only where the route guide is used
+    from .route.result import Route
 
 __all__ = [
     "GAEvent",
@@ -161,9 +164,28 @@ class GAEvent:
     wall_time: float
 
 
-#: ``solve(q_now, ee_target, travel) -> RedundancyResult``-like (fields success, q_ga, q,
-#: reason, wall_time); ``travel`` is the (2,) direction the end-effector is heading in.
-Solver = Callable[[np.ndarray, np.ndarray], object]
+_NO_ROUTE = "the route guide has no route"
+
+
+class SolverResult(Protocol):
+    """What the planner reads of a GA run (a :class:`~wmm.redundancy.RedundancyResult`)."""
+
+    @property
+    def success(self) -> bool: ...
+    @property
+    def q_ga(self) -> np.ndarray: ...
+    @property
+    def q(self) -> np.ndarray: ...
+    @property
+    def reason(self) -> str: ...
+    @property
+    def wall_time(self) -> float: ...
+
+
+#: ``solve(q_now, ee_target, travel[, heading=]) -> SolverResult``; ``travel`` is the (2,)
+#: direction the end-effector is heading in (or None), ``heading`` [rad] the robot's at the
+#: placement.
+Solver = Callable[..., SolverResult]
 
 
 @dataclass
@@ -224,7 +246,7 @@ class PlannerRecord:
     ga_events: tuple[GAEvent, ...]
     goal_reached: bool
     stall: StallReport | None
-    route: Any = None
+    route: Route | None = None
     route_events: tuple[tuple[float, str, float], ...] = ()
 
     def __post_init__(self) -> None:
@@ -263,7 +285,7 @@ class PathGenerator:
         params: PlannerParams | None = None,
         solver: Solver | None = None,
         ga_offset: np.ndarray | None = None,
-        route=None,
+        route: Route | None = None,
         replan: Callable | None = None,
         guard: LimitGuard | None = None,
     ) -> None:
@@ -400,18 +422,27 @@ class PathGenerator:
 
     # ----------------------------------------------------------- route guide
     def _to_route_frame(self, delta: np.ndarray, s: float) -> np.ndarray:
-        h = self.route.at(s).heading
+        route = self.route
+        if route is None:  # only the route guide calls this, and it has a route
+            raise RuntimeError(_NO_ROUTE)
+        h = route.at(s).heading
         c, sn = math.cos(h), math.sin(h)
         return np.array([c * delta[0] + sn * delta[1], -sn * delta[0] + c * delta[1]])
 
     def _from_route_frame(self, local: np.ndarray, s: float) -> np.ndarray:
-        h = self.route.at(s).heading
+        route = self.route
+        if route is None:  # only the route guide calls this, and it has a route
+            raise RuntimeError(_NO_ROUTE)
+        h = route.at(s).heading
         c, sn = math.cos(h), math.sin(h)
         return np.array([c * local[0] - sn * local[1], sn * local[0] + c * local[1]])
 
     def _final(self) -> bool:
         """The route's end is within the lookahead: the field pulls to the goal itself."""
-        return self._s + self.params.lookahead >= self.route.length
+        route = self.route
+        if route is None:  # only the route guide calls this, and it has a route
+            raise RuntimeError(_NO_ROUTE)
+        return self._s + self.params.lookahead >= route.length
 
     def _follow(self, t: float, Z_p: np.ndarray) -> tuple[np.ndarray, float]:
         """``(the point the field pulls to (5,), the influence distance)`` of the route guide.
@@ -424,13 +455,18 @@ class PathGenerator:
         less ``min(passage_slack, (c - required) / 2)`` (at most rho_0): on the route, and
         within the slack of it, no obstacle repels; farther off it the nearer obstacle does.
         """
-        route, p = self.route, self.params
+        route = self.route
+        if route is None:  # only the route guide calls this, and it has a route
+            raise RuntimeError(_NO_ROUTE)
+        p = self.params
         here = route.project(Z_p[3:], self._s - 1.0, self._s + 3.0)
         if here.distance > p.stray_distance and t - self._last_stray >= p.ga_cooldown:
             self._last_stray = t
             self._replan(t, Z_p, "strayed", avoid=())
-            here = self.route.project(Z_p[3:])
+            if self.route is None:  # a re-plan replaces the route, never drops it
+                raise RuntimeError(_NO_ROUTE)
             route = self.route
+            here = route.project(Z_p[3:])
         self._s = here.s
         lo, hi = np.searchsorted(route.s, [here.s - 1.0, here.s + p.lookahead + 1.0])
         window = route.clearance[max(lo - 1, 0) : max(hi + 1, lo + 1)]
@@ -462,6 +498,8 @@ class PathGenerator:
         was (ahead if it was abreast), and swings back out once the passage widens.
         """
         d = self._delta_local
+        if d is None:  # the route guide calls this only with the GA's offset set
+            raise RuntimeError("no GA offset in the route's frame")
         if abs(d[1]) <= self._lateral_max:
             return d
         lat = math.copysign(self._lateral_max, d[1])

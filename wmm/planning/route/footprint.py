@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 from scipy.spatial import ConvexHull as _QHull
@@ -160,12 +159,13 @@ def platform_footprint(robot: Robot, bodies: np.ndarray | None = None) -> Footpr
         )
     q = robot.neutral_configuration()  # P_c at the origin, heading 0
     R, p, _ = geometry.element_poses_and_task(q)
-    pts = [
-        _element_points(e.kind, e.size, Ri, pi, e.hull)
-        for e, Ri, pi in zip(geometry.elements, R, p, strict=True)
-        if mask[e.body_index]
-    ]
-    pts = np.vstack(pts)
+    pts = np.vstack(
+        [
+            _element_points(e.kind, e.size, Ri, pi, e.hull)
+            for e, Ri, pi in zip(geometry.elements, R, p, strict=True)
+            if mask[e.body_index]
+        ]
+    )
     xy = pts[:, :2].copy()
     xy.setflags(write=False)
     return Footprint(
@@ -178,7 +178,9 @@ def platform_footprint(robot: Robot, bodies: np.ndarray | None = None) -> Footpr
     )
 
 
-class Section(NamedTuple):
+# A dataclass, not a NamedTuple: the field ``index`` would shadow ``tuple.index``.
+@dataclass(frozen=True)
+class Section:
     """An obstacle's cross-section in the platform's band.
 
     Attributes:

@@ -237,10 +237,10 @@ class RoutePlanner:
         if g is not None and g.contains(start) and g.contains(goal):
             return g
         p = self.params
-        pts = [np.asarray(start, float)[:2], np.asarray(goal, float)[:2]]
+        corners = [np.asarray(start, float)[:2], np.asarray(goal, float)[:2]]
         for s in self.sections:
-            pts += [s.lower, s.upper]
-        pts = np.array(pts)
+            corners += [s.lower, s.upper]
+        pts = np.array(corners)
         margin = max(p.margin, 2.0 * self.footprint.radius + p.preferred)
         lower = pts.min(axis=0) - margin
         upper = pts.max(axis=0) + margin
