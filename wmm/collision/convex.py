@@ -103,7 +103,7 @@ def load_convex_hull(path: str, scale: tuple[float, float, float] = (1.0, 1.0, 1
         )
     return ConvexHull(
         path=str(path),
-        scale=tuple(float(s) for s in scale),
+        scale=(float(scale[0]), float(scale[1]), float(scale[2])),
         vertices=_readonly(hv),
         faces=_readonly(hf),
         equations=_readonly(np.column_stack([normals, -offsets])),

@@ -106,10 +106,12 @@ class _Kinds:
         self.box_s = np.array([0.5 * np.asarray(elements[k].size) for k in self.box]).reshape(
             -1, 3, 1
         )
-        self.hulls = [
-            (k, np.asarray(elements[k].hull.vertices))
-            for k in np.flatnonzero(~np.isin(kinds, ("sphere", "cylinder", "box")))
-        ]
+        self.hulls: list[tuple[int, np.ndarray]] = []
+        for k in np.flatnonzero(~np.isin(kinds, ("sphere", "cylinder", "box"))).tolist():
+            hull = elements[k].hull
+            if hull is None:  # the other kind, "convex", always has its hull
+                raise RuntimeError(f"element {k} ({kinds[k]}) has no convex hull")
+            self.hulls.append((k, np.asarray(hull.vertices)))
 
 
 _KINDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -184,8 +186,8 @@ def ground_bodies(geometry: RobotGeometry, samples: int = 16, seed: int = 0) -> 
         q[3:] = rng.uniform(robot.arm_lower, robot.arm_upper)
         R, p, _ = geometry.element_poses_and_task(q)
         lows.append(ground_heights(geometry, R, p))
-    lows = np.array(lows)
-    return (lows.max(axis=0) - lows.min(axis=0)) > 1e-6
+    spread = np.array(lows)
+    return (spread.max(axis=0) - spread.min(axis=0)) > 1e-6
 
 
 def ground_clearances(

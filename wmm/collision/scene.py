@@ -309,9 +309,9 @@ class Scene:
         element_of = geometry.element_of_geometry
         out = []
         for id1, id2, d, result in collector.hits:
-            k = self._index_of.get(id1)
-            if k is not None:  # as expected: o1 the obstacle
-                e = element_of[id2]
+            found = self._index_of.get(id1)
+            if found is not None:  # as expected: o1 the obstacle
+                e, k = element_of[id2], found
                 p_obstacle, p_robot = result.nearest_points
             else:
                 e, k = element_of[id1], self._index_of[id2]
