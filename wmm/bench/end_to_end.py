@@ -32,10 +32,14 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import IO, TYPE_CHECKING, cast
 
 from ..model import Robot
 from .control import bare_step, tracking_start
 from .timing import BenchResult, time_call
+
+if TYPE_CHECKING:
+    from ..sim.trajectory import Trajectory
 
 __all__ = ["PAPER_SCENARIO", "bench_end_to_end", "on_one_core", "stale_bytecode"]
 
@@ -126,16 +130,17 @@ def _time_cli(out: str, env: dict[str, str] | None = None):
             text=True,
             env=None if env is None else {**os.environ, **env},
         )
+        stdout = cast(IO[str], child.stdout)  # stdout=PIPE: never None
         try:
-            first = child.stdout.readline()
+            first = stdout.readline()
             verdict = time.perf_counter() - t0 if first else None
-            rest = child.stdout.read()
+            rest = stdout.read()
         except BaseException:  # a Ctrl-C of the bench: the child ends with it
             child.kill()
             child.wait()
             raise
         finally:
-            child.stdout.close()
+            stdout.close()
         code = child.wait()
         wall = time.perf_counter() - t0
         c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -207,7 +212,8 @@ def _bench(robot: Robot, quick: bool, core: int | None) -> list[BenchResult]:
                 )
             ]
         # ---- in this process, by integrator and phase
-        phases = {}
+        # (trajectory, run [s], save [s], GA [s], target GA [s], run CPU [s], save CPU [s])
+        phases: dict[str, tuple[Trajectory, float, float, float, float, float, float]] = {}
         for label in ("adaptive",) if quick else ("adaptive", "reference"):
             s = dataclasses.replace(
                 sc, simulation=dataclasses.replace(sc.simulation, integrator=label)

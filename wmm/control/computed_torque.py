@@ -161,7 +161,8 @@ class ComputedTorqueController:
         off, and the adaptive step collapsed where a held joint stayed at its bound).
         With the ``reference`` integrator (only :meth:`compute`) this changes nothing.
         """
-        if not decide and (self._held is None or not self._held[0].any()):
+        last = self._held
+        if not decide and (last is None or not last[0].any()):
             return v_dot  # an integrator's stage with no joint held: nothing to compute
         robot = self.robot
         kv, ka, s = self.params.omega_n, 4.0 * self.params.omega_n, 0.01
@@ -171,8 +172,8 @@ class ComputedTorqueController:
         hi = np.where(cont, np.inf, robot.arm_upper)
         a_hi = ka * (kv * (hi - s - arm) - w)
         a_lo = ka * (-kv * (arm - lo - s) - w)
-        if not decide:
-            held, side = self._held
+        if not decide and last is not None:  # not None: else it returned above
+            held, side = last
             return self._solve_held(J, rhs, lam2, v0, held, np.where(side > 0, a_hi, a_lo)[held])
         held = np.zeros(robot.n_arm, dtype=bool)
         side = np.zeros(robot.n_arm)

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -145,7 +145,7 @@ class CircleLineReference(_OfTimeAlone):
     platform_start: np.ndarray
     heading: float = 0.0
     speed: float = 0.05
-    center: np.ndarray = (0.6, 0.0, 0.6)
+    center: np.ndarray = field(default_factory=lambda: np.array([0.6, 0.0, 0.6]))
     radius: float = 0.15
     rate: float = 1.0
     phase: float = 0.0

@@ -54,7 +54,7 @@ class TaskTerms(NamedTuple):
     drift: np.ndarray
     M: np.ndarray
     h: np.ndarray
-    platform_twist: np.ndarray
+    platform_twist: np.ndarray | None
 
 
 class RobotKernel:

@@ -293,7 +293,7 @@ def run_adaptive(
         X_dot_new = terms_new.J @ v_n
         ref_end = _held(sample, t_new - t_sample)
         e_new, e_dot_new = ref_end.X_d - X_new, ref_end.Xd_dot - X_dot_new
-        Q = None
+        Q: np.ndarray | None = None
         end = None  # the controller's output and rate at t_new, if a recorded sample is there
         pending: list[float] = []  # ticks for the reference's filter alone (``advance``)
         while j <= n_ticks and tick_time(j) <= t_new:
@@ -311,7 +311,7 @@ def run_adaptive(
                 stats.t = t_j
                 j += 1
                 continue
-            if pending:
+            if pending and advance is not None:  # pending only fills where there is advance
                 advance(pending)
                 pending = []
             if t_j == t_new:

@@ -196,6 +196,8 @@ class Simulator:
 
         def record_final(t, q, w, v, terms) -> None:
             """The state at the run's end, between references: the last one held."""
+            if ref is None:  # the first step is a control update: it always sets one
+                raise RuntimeError("a final sample before the first reference")
             record(t, q, w, v, ctrl.compute(q, v, ref, w, t, terms), ref, terms, final=True)
 
         def record_final_with(t, q, w, v, ref_held, terms) -> None:
@@ -212,7 +214,7 @@ class Simulator:
         stats = AdaptiveStats() if adaptive else None
         ref = None
         try:
-            if adaptive:
+            if stats is not None:  # the adaptive integrator
                 run_adaptive(self, reference, y, n_steps, record, record_final_with, stats)
             while not adaptive:
                 t = k * dt
@@ -283,7 +285,8 @@ class Simulator:
         wall = time.perf_counter() - t0_wall
         if status is not RunStatus.COMPLETED:
             log.info("simulation %s: %s", status, reason)
-        if adaptive:  # the run's length in steps of dt, as the reference integrator counts it
+        # Adaptive: the run's length in steps of dt, as the reference integrator counts it.
+        if stats is not None:
             k = round(max(rec.last_t() if rec.n else 0.0, stats.t) / dt)
         return rec.finish(
             sigma_threshold=thr,
@@ -293,7 +296,7 @@ class Simulator:
             wall_time=wall,
             dt=dt,
             control_period=spc * dt,
-            extras=stats.as_dict() if adaptive else {"integrator": "reference"},
+            extras=stats.as_dict() if stats is not None else {"integrator": "reference"},
         )
 
     def _now(self, k: int, stats: AdaptiveStats | None) -> float:

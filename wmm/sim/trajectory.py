@@ -27,7 +27,8 @@ class RunStatus(str, Enum):
     def __str__(self) -> str:
         return self.value
 
-    __format__ = str.__format__
+    def __format__(self, spec: str) -> str:  # the value's, as __str__ (not Enum's name)
+        return str.__format__(self, spec)
 
 
 #: The values of :class:`RunStatus`, in its order.
