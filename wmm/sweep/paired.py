@@ -71,6 +71,7 @@ __all__ = [
     "SuccessRow",
     "SuccessTable",
     "cdf_plots",
+    "figure_png",
     "fmt_interval",
     "fmt_number",
     "fmt_p",
@@ -655,11 +656,17 @@ def cdf_plots(
         ax.grid(True, alpha=0.3)
         if ax.lines:
             ax.legend(loc="best")
-        fig.tight_layout()
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})
-        out[f"{prefix}{m.name}.png"] = buf.getvalue()
+        out[f"{prefix}{m.name}.png"] = figure_png(fig)
     return out
+
+
+def figure_png(fig) -> bytes:
+    """A figure as PNG bytes, laid out, at 110 dpi, with no software tag: the same rows give
+    the same bytes (the report's and the results page's plots)."""
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})
+    return buf.getvalue()
 
 
 # ----------------------------------------------------------------------------- markdown

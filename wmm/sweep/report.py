@@ -328,10 +328,7 @@ def density_plot(rows: Sequence[Row], methods: Sequence[str]) -> bytes:
     ax.grid(True, alpha=0.3)
     if ax.lines:
         ax.legend(loc="best")
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})
-    return buf.getvalue()
+    return paired.figure_png(fig)
 
 
 def _float(text: str) -> float:
