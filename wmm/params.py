@@ -10,6 +10,7 @@ here is listed there. Construction validates and raises
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from .errors import ConfigurationError
 from .validation import FieldError, Flag, choice, integer, real, validated_dataclass
@@ -37,14 +38,24 @@ __all__ = [
 # controller, the integrator, the planner or the run's summary overflows a float (which
 # crashed runs: omega_n = 1e200, m1 = 300). Lower bounds > 0 where a reciprocal is taken.
 # docs/parameters.md lists each range with the reason.
-Stiffness = real(ge=0.0, le=1e6, unit="1/s^2")
-Exponent = real(gt=0.0, le=10.0, unit="-")
-Strength = real(gt=0.0, le=1e6)
-Length = real(gt=0.0, le=1e4, unit="m")
-Margin = real(ge=0.0, le=100.0, unit="m")
-Time = real(ge=0.0, le=1e4, unit="s")
-Measure = real(ge=0.0, le=10.0, unit="-")
-Generations = integer(ge=0, le=100_000)
+if TYPE_CHECKING:  # the values the validated types below give, for the type checker
+    Stiffness = float
+    Exponent = float
+    Strength = float
+    Length = float
+    Margin = float
+    Time = float
+    Measure = float
+    Generations = int
+else:
+    Stiffness = real(ge=0.0, le=1e6, unit="1/s^2")
+    Exponent = real(gt=0.0, le=10.0, unit="-")
+    Strength = real(gt=0.0, le=1e6)
+    Length = real(gt=0.0, le=1e4, unit="m")
+    Margin = real(ge=0.0, le=100.0, unit="m")
+    Time = real(ge=0.0, le=1e4, unit="s")
+    Measure = real(ge=0.0, le=10.0, unit="-")
+    Generations = integer(ge=0, le=100_000)
 
 #: [s] longest simulated time: 2.8 hours, about an hour of computing at the paper run's
 #: pace on the development machine; longer is a typing mistake, not a study.
