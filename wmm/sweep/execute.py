@@ -101,7 +101,7 @@ def _record(run: Run, result: TaskResult) -> dict[str, Any]:
 def read_runs(folder: str | Path) -> dict[str, dict]:
     """The run records of a sweep folder, by key (unreadable files are skipped: a run whose
     file is damaged is run again)."""
-    runs = {}
+    runs: dict[str, dict] = {}
     d = Path(folder) / RUNS
     if not d.is_dir():
         return runs

@@ -221,8 +221,9 @@ class _Worker:
             self.process.kill()
             self.process.wait()
         for stream in (self.process.stdin, self.process.stdout):
-            with contextlib.suppress(OSError):
-                stream.close()
+            if stream is not None:  # both are pipes (opened with PIPE)
+                with contextlib.suppress(OSError):
+                    stream.close()
 
 
 def _run_local(
@@ -253,10 +254,9 @@ def _run_local(
             if queue:
                 w.give(queue.popleft())
         while any(w.task is not None for w in pool):
-            busy = {w.readable: w for w in pool if w.task is not None}
+            busy = {w.readable: (w, w.task) for w in pool if w.task is not None}
             for ready in wait_for(list(busy)):
-                w = busy[ready]
-                task = w.task
+                w, task = busy[ready]
                 try:
                     _, ok, value, error, wall = _recv(w.readable)
                 except (EOFError, OSError, pickle.UnpicklingError):  # the worker died

@@ -19,7 +19,7 @@ from __future__ import annotations
 import logging
 import re
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, overload
 
 import pydantic
 from pydantic import ConfigDict, Field, StrictBool, StrictFloat, StrictInt, StrictStr
@@ -147,6 +147,10 @@ def validate_record(data: Any, path: str | Path, *, strict: bool = False) -> dic
     return data
 
 
+@overload
+def validate_sweep_json(data: Any, path: str | Path, *, strict: Literal[True]) -> dict: ...
+@overload
+def validate_sweep_json(data: Any, path: str | Path, *, strict: bool = False) -> dict | None: ...
 def validate_sweep_json(data: Any, path: str | Path, *, strict: bool = False) -> dict | None:
     """``data`` (``sweep.json``'s parsed JSON) if it has a ``name`` and a ``spec`` mapping
     whose ``methods`` is a mapping, else None with a warning naming the file (the caller

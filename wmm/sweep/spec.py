@@ -37,7 +37,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import pydantic
 from pydantic import BeforeValidator, ConfigDict, Field
@@ -66,6 +66,13 @@ MAX_RUNS = 100_000
 #: (a scene takes about a second and a half to generate).
 MAX_SCENES = 10_000
 
+if TYPE_CHECKING:  # the values the validated types below give, for the type checker
+    SceneCount = int
+    GeneratorSeed = int
+else:
+    SceneCount = integer(ge=1, le=MAX_SCENES)
+    GeneratorSeed = integer(ge=0, le=2**31 - 1)
+
 
 class GenerateBlock(pydantic.BaseModel):
     """``{generate: {...}}``: scenes from :func:`wmm.scenes.generate`.
@@ -76,8 +83,8 @@ class GenerateBlock(pydantic.BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    count: integer(ge=1, le=MAX_SCENES)
-    seed: integer(ge=0, le=2**31 - 1)
+    count: SceneCount
+    seed: GeneratorSeed
     robot: str = "paper"
 
 
@@ -212,19 +219,23 @@ def run_key(sc: Scenario, method: str, seed: int | None) -> str:
 def _files(entry: str, base: Path, path: Path, key: str, lines: dict[str, int]) -> list[str]:
     """The scenario files of a ``scenarios`` entry (a file, or a glob relative to the sweep
     file), sorted; none is read. A glob is listed up to one match past :data:`MAX_RUNS`."""
-    where = {"path": str(path), "key": key, "line": line_of(lines, key)}
+    line = line_of(lines, key)
+
+    def error(message: str) -> ScenarioError:
+        return ScenarioError(message, path=str(path), key=key, line=line)
+
     pattern = str(Path(entry) if Path(entry).is_absolute() else base / entry)
     if glob.has_magic(entry):
         files = sorted(itertools.islice(glob.iglob(pattern), MAX_RUNS + 1))
         if len(files) > MAX_RUNS:
-            raise ScenarioError(f"{entry!r} matches more than {MAX_RUNS} files", **where)
+            raise error(f"{entry!r} matches more than {MAX_RUNS} files")
     else:
         files = [pattern]
     if not files:
-        raise ScenarioError(f"{entry!r} matches no file", **where)
+        raise error(f"{entry!r} matches no file")
     for f in files:
         if not Path(f).is_file():
-            raise ScenarioError(f"scenario file not found: {f}", **where)
+            raise error(f"scenario file not found: {f}")
     return files
 
 
@@ -235,13 +246,13 @@ class _Sources:
 
     def __init__(self, spec: SweepFile, path: Path, lines: dict[str, int]) -> None:
         self.spec, self.path, self.lines = spec, path, lines
-        #: ``(key, files or None, generate block or None)`` of each entry, in order.
-        self.entries: list[tuple[str, list[str] | None, GenerateBlock | None]] = []
+        #: ``(key, files or generate block)`` of each entry, in order.
+        self.entries: list[tuple[str, list[str] | GenerateBlock]] = []
         scenes = 0
         for i, entry in enumerate(spec.scenarios):
             key = f"scenarios[{i}]"
             if isinstance(entry, str):
-                self.entries.append((key, _files(entry, path.parent, path, key, lines), None))
+                self.entries.append((key, _files(entry, path.parent, path, key, lines)))
                 continue
             scenes += entry.generate.count
             if scenes > MAX_SCENES:
@@ -252,19 +263,21 @@ class _Sources:
                     key=f"{key}.generate.count",
                     line=line_of(lines, f"{key}.generate.count"),
                 )
-            self.entries.append((key, None, entry.generate))
+            self.entries.append((key, entry.generate))
 
     def count(self) -> int:
         """How many scenarios the entries make (before any is read)."""
-        return sum(len(files) if files is not None else g.count for _, files, g in self.entries)
+        return sum(
+            len(source) if isinstance(source, list) else source.count for _, source in self.entries
+        )
 
     def load(self, workers: int = 1) -> list[tuple[dict, str | None, dict, str]]:
         """Read every file and generate every block's scenes (``workers`` processes)."""
         items: list[tuple[dict, str | None, dict, str]] = []
         path, lines = self.path, self.lines
-        for key, files, g in self.entries:
-            if files is not None:
-                for f in files:
+        for key, source in self.entries:
+            if isinstance(source, list):
+                for f in source:
                     data, flines = load_yaml(f)
                     if not isinstance(data, dict):
                         parse_scenario(data, f, flines)  # raises, naming the file
@@ -272,6 +285,7 @@ class _Sources:
                 continue
             from ..scenes import generate
 
+            g = source
             try:
                 scenes = generate(g.count, g.seed, g.robot, workers=workers)
             except Exception as exc:  # a GeneratorError, an unknown robot
