@@ -178,6 +178,8 @@ def is_incomplete(folder: str | Path) -> bool:
 
 def _read_pending(folder: Path) -> set[str]:
     data = _read_json_at(None, folder / _PENDING)
+    if not isinstance(data, dict):  # missing, unreadable, or not a mapping
+        return set()
     try:
         return {f for f in data["files"] if isinstance(f, str) and "/" not in f}
     except (KeyError, TypeError):
@@ -600,6 +602,13 @@ class OwnedFolder:
         """True between :meth:`open` and :meth:`close` (the lock is held)."""
         return self._fd is not None
 
+    def _dir(self) -> int:
+        """The folder's descriptor (between :meth:`open` and :meth:`close`): a write or a
+        check before :meth:`open` would otherwise act on the working directory."""
+        if self._fd is None:
+            raise RuntimeError(f"OwnedFolder {self.path} used before open()")
+        return self._fd
+
     def exists(self) -> bool:
         """Something is at the folder's path (a folder, a file, a link)."""
         return os.path.lexists(self.path)
@@ -799,7 +808,7 @@ class OwnedFolder:
     def _write_manifest(self) -> None:
         data = {"written_by": "wmm", "kind": self.kind, "files": sorted(self._files)}
         text = json.dumps(data, indent=2) + "\n"
-        _write_at(self._fd, self.manifest, text.encode(), self.path / self.manifest)
+        _write_at(self._dir(), self.manifest, text.encode(), self.path / self.manifest)
 
     def owns(self, name: str) -> bool:
         """``name`` (in the folder itself) is listed in the manifest."""
@@ -825,7 +834,7 @@ class OwnedFolder:
             _write_at(self._sub[sub], leaf, data, shown)
             return shown
         self.claim(leaf)
-        _write_at(self._fd, leaf, data, shown)
+        _write_at(self._dir(), leaf, data, shown)
         return shown
 
     def claim(self, *names: str) -> None:
@@ -839,7 +848,7 @@ class OwnedFolder:
         if not new:
             return
         for name in new:
-            if "/" in name or name in ("", ".", "..") or _lstat_at(self._fd, name) is not None:
+            if "/" in name or name in ("", ".", "..") or _lstat_at(self._dir(), name) is not None:
                 raise OutputError(
                     f"cannot write {self.path / name}: a file wmm did not write is there; "
                     "remove it, or choose another folder"

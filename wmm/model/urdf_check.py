@@ -161,8 +161,8 @@ def _check_tree(path: Path, links: list[str | None], joints: list) -> None:
         while link is not None and link not in done:
             if link in on_walk:
                 cycle = walk[on_walk[link] :][::-1]  # parent -> child order
-                first = min(range(len(cycle)), key=lambda i: order[cycle[i]])
-                cycle = cycle[first:] + cycle[:first]  # from the link first in the file
+                head = min(range(len(cycle)), key=lambda i: order[cycle[i]])
+                cycle = cycle[head:] + cycle[:head]  # from the link first in the file
                 ring = [*cycle, cycle[0]]
                 joints_on = [repr(parent_of[c][1]) for c in ring[1:]]
                 if len(cycle) > 8:  # a loop of 100,000 links is not printed whole

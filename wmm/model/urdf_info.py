@@ -240,6 +240,7 @@ class UrdfInfo:
         if g.mesh is None:
             raise ModelError(f"{self.path}: link {link!r} has an element without geometry")
         scale = g.mesh.scale
+        scale3: tuple[float, ...]  # three factors; a URDF's own <mesh scale> is not checked
         if scale is None:
             scale3 = (1.0, 1.0, 1.0)
         elif np.ndim(scale) == 0:

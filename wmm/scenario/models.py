@@ -350,7 +350,15 @@ def _mesh_file(value: str, info: ValidationInfo) -> str:
     return str(path)
 
 
-def _spec(tag: str, cls: type) -> type[pydantic.BaseModel]:
+class _ObstacleSpec(pydantic.BaseModel):
+    """The model of one obstacle type (:func:`_spec` makes one for each)."""
+
+    def obstacle(self) -> Obstacle:
+        """The obstacle the entry describes."""
+        raise NotImplementedError  # each model of _spec overrides it
+
+
+def _spec(tag: str, cls: type) -> type[_ObstacleSpec]:
     """The model of ``{type: tag, ...}``: the fields of ``cls``, and the obstacle it makes."""
     hints = typing.get_type_hints(cls, include_extras=True)
     fields: dict[str, Any] = {"type": (Literal[tag], ...)}
@@ -366,30 +374,31 @@ def _spec(tag: str, cls: type) -> type[pydantic.BaseModel]:
         default = ... if f.default is dataclasses.MISSING else f.default
         fields[key] = (annotation, default)
 
-    def obstacle(self) -> Obstacle:
-        return cls(**{names[k]: getattr(self, k) for k in names})
-
     def schema_extra(schema: dict, _model: type) -> None:
         describe_schema(schema, cls, {v: k for (t, k), v in _RENAMED.items() if t == tag})
         schema["description"] = f"{tag}: {schema['description']}"
 
-    model = pydantic.create_model(
-        f"{cls.__name__}Spec",
-        __config__=ConfigDict(
+    class Base(_ObstacleSpec):  # create_model takes a base or a config, not both
+        model_config = ConfigDict(
             extra="forbid", title=tag, frozen=True, json_schema_extra=schema_extra
-        ),
+        )
+
+        def obstacle(self) -> Obstacle:
+            return cls(**{names[k]: getattr(self, k) for k in names})
+
+    return pydantic.create_model(
+        f"{cls.__name__}Spec",
+        __base__=Base,
         __doc__=f"``{{type: {tag}, ...}}``: a :class:`~wmm.collision.{cls.__name__}`.",
         **fields,
     )
-    model.obstacle = obstacle
-    return model
 
 
 OBSTACLE_SPECS = {tag: _spec(tag, cls) for tag, cls in OBSTACLE_CLASSES.items()}
 _AnySpec = Annotated[Union[tuple(OBSTACLE_SPECS.values())], Field(discriminator="type")]  # noqa: UP007
 
 
-def _build(spec: pydantic.BaseModel) -> Obstacle:
+def _build(spec: _ObstacleSpec) -> Obstacle:
     try:
         return spec.obstacle()
     except WmmError as exc:  # a mesh that loads but has no hull, ...
@@ -417,6 +426,8 @@ def obstacle_record(obstacle: Obstacle) -> dict:
     """An obstacle as a scenario file writes it: ``{"type": "box", "center": [...], ...}``."""
     tag = next(t for t, cls in OBSTACLE_CLASSES.items() if type(obstacle) is cls)
     out: dict[str, Any] = {"type": tag}
+    if not dataclasses.is_dataclass(obstacle):  # every class of OBSTACLE_CLASSES is one
+        raise TypeError(f"{type(obstacle).__name__} is not a dataclass")
     for f in dataclasses.fields(obstacle):
         if f.init:
             value = getattr(obstacle, f.name)

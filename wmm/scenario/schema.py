@@ -125,7 +125,7 @@ class Scenario:
         }
 
     @classmethod
-    def from_record(cls, record: dict, source: str | None = None) -> Scenario:
+    def from_record(cls, record: object, source: str | None = None) -> Scenario:
         """The scenario of :meth:`to_record`'s data, validated as a file is
         (``source`` names it in messages, e.g. a results folder's scenario.json).
 
