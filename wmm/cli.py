@@ -647,6 +647,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         html_writer = html_writer_for_outcome(outcome)
     save_outcome(outcome, out_dir, html_writer=html_writer if sc.outputs.html else None)
     if html is not None:
+        if html_writer is None:  # built above whenever --html is given
+            raise RuntimeError("no animation writer for --html")
         html_writer(html)
         print(f"animation: {html}", file=sys.stderr)
     print(f"  results in {out_dir}")
