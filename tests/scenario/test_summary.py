@@ -4,7 +4,6 @@ whole; a run assembled once (one URDF load shared by the checks, the viewer and 
 from __future__ import annotations
 
 import dataclasses
-
 import json
 import math
 import re
@@ -13,8 +12,8 @@ import pytest
 from helpers import REPO
 
 from wmm.cli import main
-from wmm.scenario.joint_use import JointUse
 from wmm.scenario import RunSummary, build, load_scenario, run_scenario
+from wmm.scenario.joint_use import JointUse
 
 FREE = """robot:
   urdf: {urdf}
