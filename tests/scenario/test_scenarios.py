@@ -91,6 +91,10 @@ BAD_CASES = {
         ":11: simulation.max_task_error:",
         "the task error at the start, 0.5659 m (the desired start minus the start), exceeds 0.01 m",
     ),
+    "34_start_below_floor.yaml": (
+        ":6: start.arm:",
+        "the start posture puts ee_link 0.424 m below the floor (z = 0)",
+    ),
 }
 
 

@@ -10,7 +10,7 @@ from typing import NamedTuple, cast
 import numpy as np
 import pinocchio as pin
 
-from ..collision import RobotGeometry, Scene
+from ..collision import RobotGeometry, Scene, ground_bodies, ground_heights
 from ..errors import ModelError
 from ..model.ik import solve_arm_ik
 from ..model.robot import Robot
@@ -88,6 +88,24 @@ def _check_free(
         )
 
 
+def _check_above_floor(sc: Scenario, geometry: RobotGeometry, q: np.ndarray, key: str) -> None:
+    """Refuse a start posture that puts a body the arm moves up and down below the floor
+    (z = 0), naming it: the run would count every sample of it as a ground contact and fail
+    only after the whole simulation."""
+    low = ground_bodies(geometry)
+    if not low.any():
+        return
+    R, p, _ = geometry.element_poses_and_task(q)
+    heights = np.where(low, ground_heights(geometry, R, p), np.inf)
+    k = int(np.argmin(heights))
+    if heights[k] < 0.0:
+        raise sc.error(
+            key,
+            f"the start posture puts {geometry.body_names[k]} {-heights[k]:.3f} m below the "
+            "floor (z = 0)",
+        )
+
+
 def _robot(sc: Scenario) -> Robot:
     spec = sc.robot
     try:
@@ -160,6 +178,7 @@ def build(sc: Scenario) -> Built:
             geometry = RobotGeometry(robot, exclude=sc.robot.collision_exclude)
         except ModelError as exc:
             raise sc.error("robot.collision_exclude", str(exc)) from exc
+    _check_above_floor(sc, every_body, q0, "start.arm" if st.arm is not None else "start.ee")
     ds = sc.desired_start
     X0 = robot.task_position(q0)
     X_start = np.concatenate(
