@@ -112,7 +112,9 @@ class _InterruptLatch:
         For compiled code that calls back into Python and cannot pass an exception
         through: FCL's broad-phase traversal calls its Python callback from Cython,
         which prints a KeyboardInterrupt raised there as "Exception ignored" and goes
-        on. Inside ``with latch.deferred():`` the handler raises nothing; on leaving,
+        on; and for the imports of compiled modules whose initialisation runs Python
+        code (nanobind's, under trimesh and qpsolvers), where a KeyboardInterrupt aborts
+        the process (SIGABRT). Inside ``with latch.deferred():`` the handler raises nothing; on leaving,
         a signal that came meanwhile raises KeyboardInterrupt (once, as :meth:`arm`
         does). Costs two attribute writes when the handler is not installed.
         """

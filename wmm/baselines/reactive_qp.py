@@ -49,8 +49,12 @@ from typing import Any, NamedTuple, cast
 
 import numpy as np
 import pinocchio as pin
-import qpsolvers
 from scipy.linalg import lapack
+
+from ..interrupt import latch
+
+with latch.deferred():  # qpsolvers imports its compiled backends: no Ctrl-C inside them
+    import qpsolvers
 
 from ..collision import ConvexHull, RobotGeometry, Scene, ground_bodies, ground_distances
 from ..errors import ControlError

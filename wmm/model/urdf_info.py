@@ -28,9 +28,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yourdfpy
 
 from ..errors import ModelError, format_choices
+from ..interrupt import latch
+
+# yourdfpy's import loads trimesh's compiled helpers (manifold3d, a nanobind module): a
+# Ctrl-C inside their initialisation aborts the process (SIGABRT), so it waits until the
+# import is over (wmm.interrupt.Latch.deferred).
+with latch.deferred():
+    import yourdfpy
 from .urdf_check import check_urdf_file
 
 __all__ = ["InertiaProblem", "Shape", "UrdfInfo", "inertia_problem"]

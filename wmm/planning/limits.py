@@ -259,7 +259,10 @@ def _nearest(u: np.ndarray, G: np.ndarray, h: np.ndarray) -> np.ndarray | None:
     G, h = G[keep] / scale[keep, None], h[keep] / scale[keep]
     if len(G) == 0:
         return u
-    import qpsolvers  # where a QP is solved: 43 ms of import (and scipy.sparse) a run without
+    from ..interrupt import latch
+
+    with latch.deferred():  # qpsolvers imports its compiled backends: no Ctrl-C inside them
+        import qpsolvers  # where a QP is solved: 43 ms of import (and scipy.sparse) a run without
 
     return qpsolvers.solve_qp(
         np.eye(TASK_DIM), -np.asarray(u, dtype=float), G, h, solver="quadprog"

@@ -90,8 +90,11 @@ def import_mujoco():
     Raises:
         ConfigurationError: it is not installed (with the command that installs it).
     """
+    from ..interrupt import latch
+
     try:
-        import mujoco
+        with latch.deferred():  # a compiled module: no Ctrl-C inside its initialisation
+            import mujoco
     except ImportError as exc:
         raise ConfigurationError(
             f"the MuJoCo plant needs the mujoco package, which is not installed: {_INSTALL_HINT}"
