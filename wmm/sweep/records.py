@@ -123,6 +123,21 @@ def _refuse(path: str | Path, problem: str, strict: bool, what: str) -> None:
     log.warning("%s: not %s (%s): taken as missing", path, what, problem)
 
 
+def _valid(
+    model: type[pydantic.BaseModel], data: Any, path: str | Path, strict: bool, what: str
+) -> bool:
+    """``data`` is a mapping that ``model`` accepts; else refused (:func:`_refuse`)."""
+    if not isinstance(data, dict):
+        _refuse(path, f"a {type(data).__name__}, not a mapping", strict, what)
+        return False
+    try:
+        model.model_validate(data)
+    except pydantic.ValidationError as exc:
+        _refuse(path, _problem(exc), strict, what)
+        return False
+    return True
+
+
 def validate_record(data: Any, path: str | Path, *, strict: bool = False) -> dict | None:
     """``data`` (a run record's parsed JSON) if it is a run record whose key is its file's
     name (``runs/KEY.json``), else None with a warning naming the file and the key at
@@ -132,13 +147,7 @@ def validate_record(data: Any, path: str | Path, *, strict: bool = False) -> dic
         WmmError: with ``strict``, instead of returning None.
     """
     what = "a run record of a wmm sweep"
-    if not isinstance(data, dict):
-        _refuse(path, f"a {type(data).__name__}, not a mapping", strict, what)
-        return None
-    try:
-        RunRecord.model_validate(data)
-    except pydantic.ValidationError as exc:
-        _refuse(path, _problem(exc), strict, what)
+    if not _valid(RunRecord, data, path, strict, what):
         return None
     stem = Path(path).stem
     if data["key"] != stem:
@@ -159,13 +168,8 @@ def validate_sweep_json(data: Any, path: str | Path, *, strict: bool = False) ->
     Raises:
         WmmError: with ``strict``, instead of returning None.
     """
-    what = "the sweep.json of a wmm sweep"
-    if not isinstance(data, dict):
-        _refuse(path, f"a {type(data).__name__}, not a mapping", strict, what)
-        return None
-    try:
-        SweepRecord.model_validate(data)
-    except pydantic.ValidationError as exc:
-        _refuse(path, _problem(exc), strict, what)
-        return None
-    return data
+    return (
+        data
+        if _valid(SweepRecord, data, path, strict, what="the sweep.json of a wmm sweep")
+        else None
+    )
